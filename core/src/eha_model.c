@@ -290,13 +290,24 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
         }
     }
     for (i = 0; i < m->n_param; ++i) m->p[i] = m->param[i].def;
-    /* the passes of the right-hand side */
-    m->n_pot = m->n_flow = m->n_rate = 0;
+    /* the right-hand side flattened: potentials; flows, then rates */
+    m->n_pot = m->n_op = m->n_check = m->n_output = 0;
+    for (pass = 0; pass < 3; ++pass)
+        for (i = 0; i < m->n_comp; ++i) {
+            const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
+            if (pass == 0 && cl->potential) {
+                m->pot_comp[m->n_pot] = (unsigned char)i;
+                m->pot_fn[m->n_pot++] = cl->potential;
+            } else if (pass > 0 && (pass == 1 ? cl->flows : cl->rates)) {
+                m->op_comp[m->n_op] = (unsigned char)i;
+                m->op_fn[m->n_op++] = pass == 1 ? cl->flows : cl->rates;
+            }
+        }
     for (i = 0; i < m->n_comp; ++i) {
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
-        if (cl->potential) { m->pot[m->n_pot] = (unsigned char)i; m->pot_fn[m->n_pot++] = cl->potential; }
-        if (cl->flows) { m->flow[m->n_flow] = (unsigned char)i; m->flow_fn[m->n_flow++] = cl->flows; }
-        if (cl->rates) { m->rate[m->n_rate] = (unsigned char)i; m->rate_fn[m->n_rate++] = cl->rates; }
+        m->cls[i] = cl;
+        if (cl->check) m->check_comp[m->n_check++] = (unsigned char)i;
+        if (cl->output) m->output_comp[m->n_output++] = (unsigned char)i;
     }
     return EHA_OK;
 }
@@ -520,23 +531,39 @@ int eha_model_output_info(const eha_model *m, int i, const char **name, const ch
 }
 
 /* ------------------------------------------------------------ evaluation */
-static int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+static inline void potentials(const eha_model *m, eha_eval *e, const double *y)
 {
-    int i, rc, n;
+    int i;
+    for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot_comp[i]], e, y);
+}
+
+/* clear the node sums of n nodes (a fixed size for small circuits: inlined stores) */
+static inline void clear_sums(eha_eval *e, int n)
+{
+    if (n <= 8) {
+        memset(e->q, 0, 8 * sizeof(double));
+        memset(e->qd, 0, 8 * sizeof(double));
+        memset(e->vol, 0, 8 * sizeof(double));
+        memset(e->f, 0, 8 * sizeof(double));
+    } else {
+        memset(e->q, 0, sizeof(double) * (size_t)n);
+        memset(e->qd, 0, sizeof(double) * (size_t)n);
+        memset(e->vol, 0, sizeof(double) * (size_t)n);
+        memset(e->f, 0, sizeof(double) * (size_t)n);
+    }
+}
+
+static inline int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+{
+    int i, rc;
     e->t = t;
     e->node_state = m->node_state;
-    n = m->n_node;
-    memset(e->q, 0, sizeof(double) * (size_t)n);
-    memset(e->qd, 0, sizeof(double) * (size_t)n);
-    memset(e->vol, 0, sizeof(double) * (size_t)n);
-    memset(e->f, 0, sizeof(double) * (size_t)n);
+    clear_sums(e, m->n_node);
     e->s[0] = in[EHA_IN_U];
     e->s[1] = in[EHA_IN_F];
-    for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot[i]], e, y);
-    for (i = 0; i < m->n_flow; ++i)
-        if ((rc = m->flow_fn[i](&m->comp[m->flow[i]], e, y, dy)) != EHA_OK) return rc;
-    for (i = 0; i < m->n_rate; ++i)
-        if ((rc = m->rate_fn[i](&m->comp[m->rate[i]], e, y, dy)) != EHA_OK) return rc;
+    potentials(m, e, y);
+    for (i = 0; i < m->n_op; ++i)
+        if ((rc = m->op_fn[i](&m->comp[m->op_comp[i]], e, y, dy)) != EHA_OK) return rc;
     return EHA_OK;
 }
 
@@ -556,9 +583,9 @@ int eha_model_outputs(const eha_model *m, double t, const double *y, const doubl
     if (!m || !y || !in || !out) return EHA_ERR_NULL;
     if (!m->ready) return EHA_ERR_USAGE;
     if ((rc = eval(m, &e, t, y, in, dy)) != EHA_OK) return rc;
-    for (i = 0; i < m->n_comp; ++i) {
-        const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
-        if (cl->output) cl->output(&m->comp[i], &e, y, dy, raw + m->comp[i].o0);
+    for (i = 0; i < m->n_output; ++i) {
+        const eha_inst *c = &m->comp[m->output_comp[i]];
+        m->cls[c->idx]->output(c, &e, y, dy, raw + c->o0);
     }
     for (i = 0; i < m->n_out; ++i) out[m->out_slot[i]] = raw[i];
     return EHA_OK;
@@ -598,10 +625,10 @@ int eha_model_check(const eha_model *m, const double *y)
         if (!isfinite(y[i])) return EHA_ERR_NONFINITE;
     e.node_state = m->node_state;
     e.s[0] = e.s[1] = 0.0;
-    for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot[i]], &e, y);
-    for (i = 0; i < m->n_comp; ++i) {
-        const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
-        if (cl->check && (rc = cl->check(&m->comp[i], &e, y)) != EHA_OK) return rc;
+    potentials(m, &e, y);
+    for (i = 0; i < m->n_check; ++i) {
+        const eha_inst *c = &m->comp[m->check_comp[i]];
+        if ((rc = m->cls[c->idx]->check(c, &e, y)) != EHA_OK) return rc;
     }
     return EHA_OK;
 }

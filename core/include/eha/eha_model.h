@@ -53,12 +53,15 @@ typedef struct eha_model {
     char state_name[EHA_MAXSTATE][EHA_NAMELEN];
     const eha_var_desc *out_desc[EHA_MAXOUT];
     int out_slot[EHA_MAXOUT];           /* column of each component output (o0 + k order) */
-    /* the right-hand side's three passes: components with that callback, in order */
-    int n_pot, n_flow, n_rate;
-    unsigned char pot[EHA_MAXCOMP], flow[EHA_MAXCOMP], rate[EHA_MAXCOMP];
+    /* the right-hand side, flattened at compile time: the potential
+     * callbacks, then the flows and the rates callbacks in one list (rates
+     * after every flows), each with its component */
+    int n_pot, n_op, n_check, n_output;
+    unsigned char pot_comp[EHA_MAXCOMP], op_comp[2 * EHA_MAXCOMP];
+    unsigned char check_comp[EHA_MAXCOMP], output_comp[EHA_MAXCOMP];
     void (*pot_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *);
-    int (*flow_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
-    int (*rate_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
+    int (*op_fn[2 * EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
+    const eha_comp_class *cls[EHA_MAXCOMP];   /* each component's class */
     char out_name[EHA_MAXOUT][EHA_NAMELEN];
 } eha_model;
 
