@@ -42,17 +42,36 @@ static int setup(eha_inst *c, int *bad)
 
 static void potential(const eha_inst *c, eha_eval *e, const double *y) { e->p[c->node[0]] = y[c->s0]; }
 
+/* the node's capacitance dV/dp [m^3/Pa] at pressure p with chamber volume vol on it */
+static double capacitance(const eha_inst *c, double p, double vol)
+{
+    double pa = p + c->p[P_ATM];
+    double fade = eha_smoothstep((p - c->p[P0]) / c->p[BAND]);
+    double cap = c->p[VPORT] / c->p[BETA] + (pa > 0.0 ? fade * gas_volume(c, p) / (c->p[N] * pa) : 0.0);
+    if (vol > 0.0) cap += vol / c->p[BETA]; /* chambers on the same node */
+    return cap;
+}
+
 static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     int n = c->node[0];
-    double p = y[c->s0], pa = p + c->p[P_ATM];
-    double fade = eha_smoothstep((p - c->p[P0]) / c->p[BAND]);
-    double cap = c->p[VPORT] / c->p[BETA] + (pa > 0.0 ? fade * gas_volume(c, p) / (c->p[N] * pa) : 0.0);
-    double q = e->q[n] + e->qd[n];
-    if (e->vol[n] > 0.0) cap += e->vol[n] / c->p[BETA]; /* chambers on the same node */
-    dy[c->s0] = q / cap;
+    dy[c->s0] = (e->q[n] + e->qd[n]) / capacitance(c, y[c->s0], e->vol[n]);
     dy[c->q0] = e->q[n];
     return EHA_OK;
+}
+
+/* d/dy of Q / C(p, V): dQ / C - Q / C^2 dC, dC = dV / beta (chambers) and, on
+ * its own column, dC/dp by a forward difference of the scalar law */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    int n = c->node[0], r = c->s0, k;
+    double p = y[r], qn = e->q[n] + e->qd[n], cap = capacitance(c, p, e->vol[n]);
+    double h = 1.4901161193847656e-08 * (fabs(p) + 1e5);
+    double dcap = (capacitance(c, p + h, e->vol[n]) - cap) / h;
+    double *row = J->jac + r * J->ld;
+    for (k = 0; k < J->nd; ++k)
+        row[k] += J->dq[n][k] / cap - (e->vol[n] > 0.0 ? qn / (cap * cap) * J->dvol[n][k] / c->p[BETA] : 0.0);
+    row[r] -= qn / (cap * cap) * dcap;
 }
 
 static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
@@ -81,5 +100,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_accumulator = {
     "accumulator", "gas-charged accumulator (polytropic gas, pre-charge), the circuit's low-pressure reference",
     params, NP, ports, 1, states, 1, quads, 1, outputs, 3,
-    1, 0, 1, setup, potential, NULL, rates, init, check, output,
+    1, 0, 1, setup, potential, NULL, rates, init, check, output, jacobian,
 };

@@ -31,8 +31,19 @@ int eha_check_valve_flows(const eha_inst *c, eha_eval *e, const double *y, doubl
     return EHA_OK;
 }
 
+/* d flow / d dp = G(lambda) + (G_max - G_leak) lambda'(dp) dp */
+void eha_check_valve_jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    const double *q = c->p;
+    double dp = e->p[c->node[0]] - e->p[c->node[1]], z = (dp - q[CRACK]) / q[TR];
+    double gd = q[G] - q[GLEAK];
+    (void)y;
+    eha_jac_pass_dp(J, c, q[GLEAK] + gd * eha_smoothstep(z) + gd * eha_smoothstep_d(z) / q[TR] * dp);
+}
+
 const eha_comp_class eha_comp_check_valve = {
     "check_valve", "check valve with cracking pressure",
     params, NP, eha_check_valve_ports, 2, NULL, 0, eha_check_valve_quads, 1, eha_check_valve_outputs, 2,
     0, 0, 0, NULL, NULL, eha_check_valve_flows, NULL, NULL, NULL, eha_flow_output,
+    eha_check_valve_jacobian,
 };

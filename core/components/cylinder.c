@@ -99,6 +99,57 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return eha_cylinder_flows(c, e, dy);
 }
 
+/* derivatives of the chamber volumes (x), the boundary flows (v), the
+ * leakage (p_a, p_b) and the rod force (pressures, friction, end stops) */
+void eha_cylinder_jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    const double *q = c->p;
+    int a = c->node[0], b = c->node[1], r = c->node[2];
+    int ka = eha_jac_col(J, a), kb = eha_jac_col(J, b), kx = eha_jac_col(J, r);
+    int kv = kx >= 0 && kx + 1 < J->nd ? kx + 1 : -1;
+    double ap = c->d[EHA_CYL_AP], ar = c->d[EHA_CYL_AR], x = e->x[r], v = e->v[r];
+    double gl = 1.0 / q[EHA_CYL_LEAK_R], fc = q[EHA_CYL_COULOMB];
+    double fs = q[EHA_CYL_STATIC] > 0.0 ? q[EHA_CYL_STATIC] : fc;
+    double dfdx = 0.0, dfdv = -q[EHA_CYL_VISC];
+    (void)y;
+    if (fc > 0.0 || fs > 0.0) {
+        double vs = q[EHA_CYL_STRIBECK_V], vth = q[EHA_CYL_FR_VTH], vr = v / vs;
+        double ex = exp(-vr * vr), th = tanh(v / vth);
+        dfdv -= (fs - fc) * ex * (-2.0 * vr / vs) * th + (fc + (fs - fc) * ex) * (1.0 - th * th) / vth;
+    }
+    if (x < 0.0) {
+        if (-q[EHA_CYL_STOP_K] * x - q[EHA_CYL_STOP_D] * v > 0.0) {
+            dfdx -= q[EHA_CYL_STOP_K];
+            dfdv -= q[EHA_CYL_STOP_D];
+        }
+    } else if (x > q[EHA_CYL_STROKE]) {
+        if (-q[EHA_CYL_STOP_K] * (x - q[EHA_CYL_STROKE]) - q[EHA_CYL_STOP_D] * v < 0.0) {
+            dfdx -= q[EHA_CYL_STOP_K];
+            dfdv -= q[EHA_CYL_STOP_D];
+        }
+    }
+    if (kx >= 0) {
+        J->dvol[a][kx] += ap;
+        J->dvol[b][kx] -= ar;
+        J->df[r][kx] += dfdx;
+    }
+    if (kv >= 0) {
+        J->dq[a][kv] -= ap;
+        J->dq[b][kv] += ar;
+        J->df[r][kv] += dfdv;
+    }
+    if (ka >= 0) {
+        J->dq[a][ka] -= gl;
+        J->dq[b][ka] += gl;
+        J->df[r][ka] += ap;
+    }
+    if (kb >= 0) {
+        J->dq[a][kb] += gl;
+        J->dq[b][kb] -= gl;
+        J->df[r][kb] -= ar;
+    }
+}
+
 /* static force balance A_a p_a - A_b p_b = F + c v: the loaded side carries
  * the force, the other sits at the circuit's low-pressure reference */
 int eha_cylinder_init(const eha_inst *c, eha_eval *e, double *y, int pass)
@@ -135,4 +186,5 @@ const eha_comp_class eha_comp_cylinder = {
     "cylinder", "single-rod cylinder: chambers with dead volumes, leakage, friction, end stops",
     eha_cylinder_param_table, EHA_CYL_NP, ports, 3, NULL, 0, quads, 1, outputs, 4,
     0, 0, 0, setup, NULL, flows, NULL, eha_cylinder_init, eha_cylinder_check, eha_cylinder_output,
+    eha_cylinder_jacobian,
 };

@@ -18,6 +18,7 @@ int eha_cylinder_setup(eha_inst *c, int *bad, int double_rod);
 int eha_cylinder_flows(const eha_inst *c, eha_eval *e, double *dy);
 int eha_cylinder_init(const eha_inst *c, eha_eval *e, double *y, int pass);
 int eha_cylinder_check(const eha_inst *c, const eha_eval *e, const double *y);
+void eha_cylinder_jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J);
 void eha_cylinder_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out);
 
 #endif

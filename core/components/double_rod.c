@@ -27,4 +27,5 @@ const eha_comp_class eha_comp_double_rod = {
     "double_rod_cylinder", "double-rod (symmetric) cylinder: chambers with dead volumes, leakage, friction, end stops",
     eha_cylinder_param_table, EHA_CYL_NP, ports, 3, NULL, 0, quads, 1, outputs, 4,
     0, 0, 0, setup, NULL, flows, NULL, eha_cylinder_init, eha_cylinder_check, eha_cylinder_output,
+    eha_cylinder_jacobian,
 };

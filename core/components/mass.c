@@ -38,6 +38,15 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* dx/dt = v, dv/dt = (f - F_ext) / m: F_ext is an input */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    int n = c->node[0], r = c->s0, k;
+    (void)e; (void)y;
+    eha_jac_add(J, r, r + 1, 1.0);
+    for (k = 0; k < J->nd; ++k) J->jac[(r + 1) * J->ld + k] += J->df[n][k] / c->p[MASS];
+}
+
 static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 {
     (void)e;
@@ -62,5 +71,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_mass = {
     "mass", "moving mass with an external force opposing extension",
     params, NP, ports, 2, states, 2, NULL, 0, outputs, 3,
-    1, 0, 0, NULL, potential, NULL, rates, init, check, output,
+    1, 0, 0, NULL, potential, NULL, rates, init, check, output, jacobian,
 };

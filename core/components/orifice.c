@@ -42,8 +42,21 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* d/d dp of k dp (dp^2 + dp_t^2)^(-1/4) = k (dp^2 / 2 + dp_t^2) (dp^2 + dp_t^2)^(-5/4) */
+double eha_orifice_flow_d(double k, double dp, double tr)
+{
+    double s = dp * dp + tr * tr;
+    return k * (0.5 * dp * dp + tr * tr) / (s * sqrt(sqrt(s)));
+}
+
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    (void)y;
+    eha_jac_pass_dp(J, c, eha_orifice_flow_d(c->d[0], e->p[c->node[0]] - e->p[c->node[1]], c->p[TR]));
+}
+
 const eha_comp_class eha_comp_orifice = {
     "orifice", "turbulent orifice, regularised near zero pressure drop",
     params, NP, ports, 2, NULL, 0, quads, 1, outputs, 2,
-    0, 0, 0, setup, NULL, flows, NULL, NULL, NULL, eha_flow_output,
+    0, 0, 0, setup, NULL, flows, NULL, NULL, NULL, eha_flow_output, jacobian,
 };

@@ -47,8 +47,39 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* flow = G(lambda) (p_low - p_line): its derivatives with respect to the
+ * three port pressures (lambda's through the smooth steps) */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    const double *q = c->p;
+    int n = c->node[0], lo = c->node[1], pi = c->node[2];
+    double pl = e->p[n], plo = e->p[lo], pp = e->p[pi], d = plo - pl, gd = q[G] - q[GLEAK];
+    double lam, dl, dlo, dpi, g;
+    (void)y;
+    if (q[PHI] > 0.0) {
+        double z = ((plo - pl) + q[PHI] * (pp - plo) - q[CRACK]) / q[TR], s = eha_smoothstep_d(z) / q[TR];
+        lam = eha_smoothstep(z);
+        dl = -s;
+        dlo = s * (1.0 - q[PHI]);
+        dpi = s * q[PHI];
+    } else {
+        double zc = (plo - pl - q[CRACK]) / q[TR], zp = (pp - plo - q[PILOT]) / q[TR];
+        double lc = eha_smoothstep(zc), lp = eha_smoothstep(zp);
+        double sc = eha_smoothstep_d(zc) / q[TR] * (1.0 - lp), sp = eha_smoothstep_d(zp) / q[TR] * (1.0 - lc);
+        lam = 1.0 - (1.0 - lc) * (1.0 - lp);
+        dl = -sc;
+        dlo = sc - sp;
+        dpi = sp;
+    }
+    g = q[GLEAK] + gd * lam;
+    /* the flow passes from the low side into the line */
+    eha_jac_pass(J, lo, n, n, gd * dl * d - g);
+    eha_jac_pass(J, lo, n, lo, gd * dlo * d + g);
+    eha_jac_pass(J, lo, n, pi, gd * dpi * d);
+}
+
 const eha_comp_class eha_comp_pocv = {
     "pocv", "pilot-operated check valve with pilot area ratio",
     params, NP, ports, 3, NULL, 0, quads, 1, outputs, 2,
-    0, 0, 0, NULL, NULL, flows, NULL, NULL, NULL, eha_flow_output,
+    0, 0, 0, NULL, NULL, flows, NULL, NULL, NULL, eha_flow_output, jacobian,
 };

@@ -47,6 +47,19 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* Q = k omega - C_pl (p_a - p_b) from b into a */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    int a = c->node[0], b = c->node[1], ks = eha_jac_col(J, c->node[2]);
+    (void)e; (void)y;
+    eha_jac_pass(J, b, a, a, -c->p[CL]);
+    eha_jac_pass(J, b, a, b, c->p[CL]);
+    if (ks >= 0) {
+        J->dq[a][ks] += c->d[0];
+        J->dq[b][ks] -= c->d[0];
+    }
+}
+
 static void output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
     (void)dy;
@@ -59,5 +72,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_pump = {
     "pump", "fixed-displacement bidirectional pump with volumetric efficiency and laminar leakage",
     params, NP, ports, 3, NULL, 0, quads, 3, outputs, 4,
-    0, 0, 0, setup, NULL, flows, NULL, NULL, NULL, output,
+    0, 0, 0, setup, NULL, flows, NULL, NULL, NULL, output, jacobian,
 };

@@ -18,9 +18,11 @@ static const eha_param_desc params[NP] = {
 extern const eha_port_desc eha_check_valve_ports[];
 extern const eha_var_desc eha_check_valve_quads[], eha_check_valve_outputs[];
 int eha_check_valve_flows(const eha_inst *c, eha_eval *e, const double *y, double *dy);
+void eha_check_valve_jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J);
 
 const eha_comp_class eha_comp_relief = {
     "relief", "pressure relief valve (behind a springless check valve)",
     params, NP, eha_check_valve_ports, 2, NULL, 0, eha_check_valve_quads, 1, eha_check_valve_outputs, 2,
     0, 0, 0, NULL, NULL, eha_check_valve_flows, NULL, NULL, NULL, eha_flow_output,
+    eha_check_valve_jacobian,
 };

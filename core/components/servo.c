@@ -50,6 +50,21 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* its own rows: the speed loop is linear in (omega, omega_dot) */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    int r = c->s0;
+    (void)e; (void)y;
+    if (c->active == 2) {
+        double wn = c->p[WN];
+        eha_jac_add(J, r, r + 1, 1.0);
+        eha_jac_add(J, r + 1, r, -wn * wn);
+        eha_jac_add(J, r + 1, r + 1, -2.0 * c->p[ZETA] * wn);
+    } else if (c->active == 1) {
+        eha_jac_add(J, r, r, -1.0 / c->p[TAU]);
+    }
+}
+
 static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 {
     (void)e;
@@ -66,5 +81,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_servo = {
     "servo", "servo motor speed loop (ideal / first / second order) with speed limit",
     params, NP, ports, 2, states, 2, NULL, 0, outputs, 1,
-    2, 1, 0, setup, potential, flows, NULL, init, NULL, output,
+    2, 1, 0, setup, potential, flows, NULL, init, NULL, output, jacobian,
 };

@@ -33,6 +33,12 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* its rates are quadratures only: no dynamic row, no Jacobian entry */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    (void)c; (void)e; (void)y; (void)J;
+}
+
 static void output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
     (void)dy;
@@ -44,5 +50,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_supply = {
     "supply", "constant-pressure supply",
     params, NP, ports, 1, NULL, 0, quads, 2, outputs, 3,
-    1, 0, 0, NULL, potential, NULL, rates, NULL, NULL, output,
+    1, 0, 0, NULL, potential, NULL, rates, NULL, NULL, output, jacobian,
 };

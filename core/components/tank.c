@@ -33,5 +33,5 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 const eha_comp_class eha_comp_tank = {
     "tank", "reservoir at a fixed pressure",
     params, NP, ports, 1, NULL, 0, NULL, 0, NULL, 0,
-    1, 0, 1, setup, potential, NULL, NULL, init, NULL, NULL,
+    1, 0, 1, setup, potential, NULL, NULL, init, NULL, NULL, NULL,
 };

@@ -90,5 +90,5 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 const eha_comp_class eha_comp_valve43 = {
     "valve43", "4/3 proportional valve (critically centred, datasheet parameters, 2nd-order spool)",
     params, NP, ports, 5, states, 2, NULL, 0, outputs, 4,
-    0, 0, 0, setup, NULL, flows, NULL, init, NULL, output,
+    0, 0, 0, setup, NULL, flows, NULL, init, NULL, output, NULL, /* Jacobian: finite differences */
 };

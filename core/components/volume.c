@@ -83,6 +83,32 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* d/dy of dp/dt = b(p) / V Q + relax(p), V = V_node + chamber volumes, Q the
+ * net inflow (both through the node sums' derivatives): b / V dQ - b Q / V^2
+ * dV, and on its own column b'(p) Q / V (b clamped: 0) and the relaxation's
+ * -1 / 0.1 ms below the vapour pressure */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    const double *q = c->p;
+    int n = c->node[0], r = c->s0, k;
+    double p = y[r], vol = q[VOL] + e->vol[n], qnet = e->q[n] + e->qd[n];
+    double b = bulk_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]), db;
+    double *row = J->jac + r * J->ld;
+    if (qnet > 0.0 && b < 1e-3 * q[BETA]) {
+        b = 1e-3 * q[BETA];
+        db = 0.0;
+    } else if (q[AIR] > 0.0) {
+        /* the entrained-air law by a forward difference of the scalar law */
+        double h = 1.4901161193847656e-08 * (fabs(p) + 1e5);
+        db = (bulk_modulus(p + h, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]) - b) / h;
+    } else {
+        double z = (p + q[P_ATM] - q[P_VAP]) / q[P_CAV_TR];
+        db = q[BETA] * eha_smoothstep_d(z) / q[P_CAV_TR];
+    }
+    for (k = 0; k < J->nd; ++k) row[k] += b / vol * J->dq[n][k] - b * qnet / (vol * vol) * J->dvol[n][k];
+    row[r] += db / vol * qnet + (q[P_VAP] - (p + q[P_ATM]) > 0.0 ? -1.0 / 1e-4 : 0.0);
+}
+
 static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 {
     (void)e;
@@ -108,5 +134,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_volume = {
     "volume", "hydraulic volume node: pressure state of a line or chamber node",
     params, NP, ports, 1, states, 1, quads, 1, outputs, 2,
-    1, 0, 0, NULL, potential, NULL, rates, init, check, output,
+    1, 0, 0, NULL, potential, NULL, rates, init, check, output, jacobian,
 };

@@ -309,6 +309,16 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
         if (cl->check) m->check_comp[m->n_check++] = (unsigned char)i;
         if (cl->output) m->output_comp[m->n_output++] = (unsigned char)i;
     }
+    /* the Jacobian blocks: flows-only components first, then those with rates */
+    m->jac_analytic = 1;
+    m->n_jac = 0;
+    for (pass = 0; pass < 2; ++pass)
+        for (i = 0; i < m->n_comp; ++i) {
+            const eha_comp_class *cl = m->cls[i];
+            if (!cl->flows && !cl->rates) continue;
+            if (!cl->jacobian) m->jac_analytic = 0;
+            else if ((cl->rates != NULL) == pass) m->jac_comp[m->n_jac++] = (unsigned char)i;
+        }
     return EHA_OK;
 }
 
@@ -573,6 +583,70 @@ int eha_model_rhs(const eha_model *m, double t, const double *y, const double *i
     if (!m || !y || !in || !dy) return EHA_ERR_NULL;
     if (!m->ready) return EHA_ERR_USAGE;
     return eval(m, &e, t, y, in, dy);
+}
+
+int eha_model_jacobian(const eha_model *m, double t, const double *y, const double *in,
+                       const double *f0, double *jac, int ld, int *n_rhs)
+{
+    eha_eval e;
+    double dy[EHA_MAXSTATE];
+    int i, j, rc, nd, nrhs = 0;
+    if (n_rhs) *n_rhs = 0;
+    if (!m || !y || !in || !jac) return EHA_ERR_NULL;
+    if (!m->ready) return EHA_ERR_USAGE;
+    nd = m->n_active;
+    if (ld < nd || ld < 1) return EHA_ERR_USAGE;
+    memset(jac, 0, sizeof(double) * (size_t)(m->n_state * ld));
+    if (m->jac_analytic && nd <= EHA_JACMAX) {
+        eha_jac J;
+        rc = eval(m, &e, t, y, in, dy);
+        if (n_rhs) *n_rhs = 1;
+        if (rc != EHA_OK) return rc;
+        J.nd = nd;
+        J.ld = ld;
+        J.node_state = m->node_state;
+        J.jac = jac;
+        for (i = 0; i < m->n_node; ++i) {
+            memset(J.dq[i], 0, sizeof(double) * (size_t)nd);
+            memset(J.dvol[i], 0, sizeof(double) * (size_t)nd);
+            memset(J.df[i], 0, sizeof(double) * (size_t)nd);
+        }
+        for (i = 0; i < m->n_jac; ++i) {
+            const eha_inst *c = &m->comp[m->jac_comp[i]];
+            m->cls[c->idx]->jacobian(c, &e, y, &J);
+        }
+        for (i = 0; i < m->n_dyn * ld; ++i)
+            if (!isfinite(jac[i])) return EHA_ERR_NONFINITE;
+        return EHA_OK;
+    }
+    /* forward differences over the active columns, the dynamic rows */
+    {
+        double yt[EHA_MAXSTATE], ft[EHA_MAXSTATE], fb[EHA_MAXSTATE];
+        if (!f0) {
+            rc = eval(m, &e, t, y, in, fb);
+            ++nrhs;
+            if (rc != EHA_OK) { if (n_rhs) *n_rhs = nrhs; return rc; }
+            f0 = fb;
+        }
+        memcpy(yt, y, sizeof(double) * (size_t)m->n_state);
+        for (j = 0; j < nd; ++j) {
+            double del = 1.4901161193847656e-08 * (fabs(y[j]) + m->nominal[j]);
+            yt[j] = y[j] + del;
+            rc = eval(m, &e, t, yt, in, ft);
+            ++nrhs;
+            if (rc != EHA_OK) {
+                del = -del;
+                yt[j] = y[j] + del;
+                rc = eval(m, &e, t, yt, in, ft);
+                ++nrhs;
+                if (rc != EHA_OK) { if (n_rhs) *n_rhs = nrhs; return rc; }
+            }
+            yt[j] = y[j];
+            for (i = 0; i < m->n_dyn; ++i) jac[i * ld + j] = (ft[i] - f0[i]) / del;
+        }
+        if (n_rhs) *n_rhs = nrhs;
+    }
+    return EHA_OK;
 }
 
 int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out)

@@ -179,30 +179,20 @@ static int dopri5(eha_solver *s, ctx *c, double t0, double t1, double *y)
  * methods factor only the leading nd x nd block. */
 #define active_dim(m) ((m)->n_active)
 
-/* Forward-difference Jacobian of f with respect to the dynamic states (all
- * rows, so the quadrature rows are included) and, for a time-dependent load,
- * the explicit time derivative tt = df/dt; f0 = f(t, y). */
+/* Jacobian of f with respect to the active dynamic states (the model's:
+ * analytic blocks or finite differences, eha_model_jacobian) and, for a
+ * time-dependent load, the explicit time derivative tt = df/dt by a forward
+ * difference; f0 = f(t, y). */
 static int jacobian(eha_solver *s, ctx *c, double t, const double *y, const double *f0,
                     int tdep, double jac[N][ND], double *tt)
 {
-    double yt[N], ft[N];
-    int i, j, rc, nd = active_dim(c->m);
-    for (j = 0; j < ND; ++j) {
-        double del = 1.4901161193847656e-08 * (fabs(y[j]) + nominal[j]);
-        if (j >= nd) {
-            for (i = 0; i < N; ++i) jac[i][j] = 0.0;
-            continue;
-        }
-        memcpy(yt, y, sizeof yt);
-        yt[j] += del;
-        rc = f(c, t, yt, ft);
-        if (rc != EHA_OK) {
-            del = -del;
-            yt[j] = y[j] + del;
-            if ((rc = f(c, t, yt, ft)) != EHA_OK) return rc;
-        }
-        for (i = 0; i < N; ++i) jac[i][j] = (ft[i] - f0[i]) / del;
-    }
+    double ft[N], in[EHA_NINPUT];
+    int i, rc, nrhs = 0;
+    in[EHA_IN_U] = c->u;
+    in[EHA_IN_F] = c->load ? eha_signal_value(c->load, t) : 0.0;
+    rc = eha_model_jacobian(c->m, t, y, in, f0, &jac[0][0], ND, &nrhs);
+    s->stats.rhs_evals += nrhs;
+    if (rc != EHA_OK) return rc;
     for (i = 0; i < N; ++i) tt[i] = 0.0;
     if (tdep) {
         double dt = 1.4901161193847656e-08 * (fabs(t) + 1.0);

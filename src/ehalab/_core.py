@@ -60,6 +60,7 @@ _sig("eha_model_param_info", _i, _vp, _i, C.POINTER(_cp), C.POINTER(_cp), _dp, _
 _sig("eha_model_state_info", _i, _vp, _i, C.POINTER(_cp), C.POINTER(_cp), _dp, C.POINTER(_cp))
 _sig("eha_model_output_info", _i, _vp, _i, C.POINTER(_cp), C.POINTER(_cp), C.POINTER(_cp))
 _sig("eha_model_rhs", _i, _vp, _d, _dp, _dp, _dp)
+_sig("eha_model_jacobian", _i, _vp, _d, _dp, _dp, _dp, _dp, _i, C.POINTER(_i))
 _sig("eha_model_outputs", _i, _vp, _d, _dp, _dp, _dp)
 _sig("eha_model_initial_state", _i, _vp, _d, _dp, _dp)
 _sig("eha_model_check", _i, _vp, _dp)

@@ -74,6 +74,21 @@ typedef struct eha_eval {
     const int *node_state;     /* state index holding a node's pressure / position (-1 none) */
 } eha_eval;
 
+/* What the analytic Jacobian (eha_model_jacobian) works on: the derivatives
+ * of the node sums of eha_eval with respect to the active dynamic states
+ * (columns 0..nd-1), filled by the flows components' jacobian callbacks, and
+ * the model Jacobian jac (row-major, row length ld), into whose own state rows
+ * each component adds. A node potential's column: eha_jac_col. */
+#define EHA_JACMAX 16     /* active states of a circuit with an analytic Jacobian */
+typedef struct eha_jac {
+    int nd, ld;
+    const int *node_state;
+    double *jac;
+    double dq[EHA_MAXNODE][EHA_JACMAX];    /* d(q + qd) / dy */
+    double dvol[EHA_MAXNODE][EHA_JACMAX];  /* d vol / dy */
+    double df[EHA_MAXNODE][EHA_JACMAX];    /* d f / dy */
+} eha_jac;
+
 /* one component of a compiled circuit */
 typedef struct eha_inst {
     int cls;                      /* index in the registry (eha_components.c) */
@@ -109,6 +124,14 @@ typedef struct eha_comp_class {
     int (*check)(const eha_inst *c, const eha_eval *e, const double *y);
     /* outputs from the evaluated circuit (e after the rates phase, dy) */
     void (*output)(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out);
+    /* analytic Jacobian block (optional; e is the evaluated circuit): a flows
+     * component adds the derivatives of its node contributions to J->dq /
+     * dvol / df and of its own state derivatives to J->jac; a rates component
+     * (called after every flows component) turns the node sums' derivatives
+     * into its rows. A circuit whose components with flows or rates all have
+     * one gets the analytic Jacobian, any other finite differences. Only the
+     * dynamic rows and the active columns are asked for. */
+    void (*jacobian)(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J);
 } eha_comp_class;
 
 /* the registry: every component class (eha_components.c) */
@@ -150,6 +173,46 @@ static inline void eha_pass_flow(const eha_inst *c, eha_eval *e, double flow, do
 static inline double eha_valve_flow(double g_max, double g_leak, double lambda, double dp)
 {
     return (g_leak + (g_max - g_leak) * lambda) * dp;
+}
+
+/* the Jacobian column of the potential defined by state node_state[n] (a
+ * node's pressure, a mechanical node's position, a signal's value), -1 when it
+ * depends on no active state; a mechanical node's velocity is column
+ * eha_jac_col(J, n) + 1 */
+static inline int eha_jac_col(const eha_jac *J, int n)
+{
+    int k = J->node_state[n];
+    return k < J->nd ? k : -1;
+}
+
+/* J(row, col) += v where col is an active column */
+static inline void eha_jac_add(eha_jac *J, int row, int col, double v)
+{
+    if (col >= 0 && col < J->nd) J->jac[row * J->ld + col] += v;
+}
+
+/* d/d(p at node n) of a flow passed from node a to node b (eha_pass_flow) */
+static inline void eha_jac_pass(eha_jac *J, int a, int b, int n, double dflow)
+{
+    int k = eha_jac_col(J, n);
+    if (k < 0) return;
+    J->dq[a][k] -= dflow;
+    J->dq[b][k] += dflow;
+}
+
+/* derivative of eha_smoothstep */
+static inline double eha_smoothstep_d(double z)
+{
+    if (z <= 0.0 || z >= 1.0) return 0.0;
+    return 30.0 * z * z * (z - 1.0) * (z - 1.0);
+}
+
+/* Jacobian of a two-port element whose flow from port 0 to port 1 depends on
+ * dp = p0 - p1 with slope dflow_ddp */
+static inline void eha_jac_pass_dp(eha_jac *J, const eha_inst *c, double dflow_ddp)
+{
+    eha_jac_pass(J, c->node[0], c->node[1], c->node[0], dflow_ddp);
+    eha_jac_pass(J, c->node[0], c->node[1], c->node[1], -dflow_ddp);
 }
 
 /* outputs "q" (scratch 0) and "vol" (its first quadrature) of a valve */

@@ -62,6 +62,10 @@ typedef struct eha_model {
     void (*pot_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *);
     int (*op_fn[2 * EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
     const eha_comp_class *cls[EHA_MAXCOMP];   /* each component's class */
+    /* the analytic Jacobian: 1 when every component with flows or rates has a
+     * block; the blocks in call order (flows-only components first) */
+    int jac_analytic, n_jac;
+    unsigned char jac_comp[EHA_MAXCOMP];
     char out_name[EHA_MAXOUT][EHA_NAMELEN];
 } eha_model;
 
@@ -94,6 +98,16 @@ int eha_model_param_index(const eha_model *m, const char *key);
 /* dy/dt = f(t, y, in); in[EHA_IN_U] actuator command, in[EHA_IN_F] external
  * force [N]. EHA_ERR_STATE when the state leaves the model's domain. */
 int eha_model_rhs(const eha_model *m, double t, const double *y, const double *in, double *dy);
+/* Jacobian of the right-hand side with respect to the active dynamic states:
+ * jac[i * ld + j] = d dy_i / d y_j for the dynamic rows i < n_dyn and the
+ * active columns j < n_active, every other entry of the n_state x ld array 0
+ * (ld >= n_active). Analytic from the components' blocks when every component
+ * of the circuit has one (eha_component.h), else forward differences
+ * (backward where the forward point leaves the domain) around f0 = the rhs at
+ * (t, y) (NULL: computed here). *n_rhs (may be NULL): right-hand sides it
+ * evaluated. */
+int eha_model_jacobian(const eha_model *m, double t, const double *y, const double *in,
+                       const double *f0, double *jac, int ld, int *n_rhs);
 /* outputs at (t, y, in) into out[n_out] */
 int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out);
 /* initial state at t0 for the inputs in */
