@@ -563,6 +563,15 @@ static inline void clear_sums(eha_eval *e, int n)
     }
 }
 
+/* 1 when all n values are finite (x * 0 is NaN for an infinite or NaN x) */
+static inline int all_finite(const double *x, int n)
+{
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) acc += x[i] * 0.0;
+    return acc == 0.0;
+}
+
 static inline int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
 {
     int i, rc;
@@ -606,18 +615,14 @@ int eha_model_jacobian(const eha_model *m, double t, const double *y, const doub
         J.ld = ld;
         J.node_state = m->node_state;
         J.jac = jac;
-        for (i = 0; i < m->n_node; ++i) {
-            memset(J.dq[i], 0, sizeof(double) * (size_t)nd);
-            memset(J.dvol[i], 0, sizeof(double) * (size_t)nd);
-            memset(J.df[i], 0, sizeof(double) * (size_t)nd);
-        }
+        memset(J.dq, 0, sizeof J.dq[0] * (size_t)m->n_node);
+        memset(J.dvol, 0, sizeof J.dvol[0] * (size_t)m->n_node);
+        memset(J.df, 0, sizeof J.df[0] * (size_t)m->n_node);
         for (i = 0; i < m->n_jac; ++i) {
             const eha_inst *c = &m->comp[m->jac_comp[i]];
             m->cls[c->idx]->jacobian(c, &e, y, &J);
         }
-        for (i = 0; i < m->n_dyn * ld; ++i)
-            if (!isfinite(jac[i])) return EHA_ERR_NONFINITE;
-        return EHA_OK;
+        return all_finite(jac, m->n_dyn * ld) ? EHA_OK : EHA_ERR_NONFINITE;
     }
     /* forward differences over the active columns, the dynamic rows */
     {
@@ -695,8 +700,7 @@ int eha_model_check(const eha_model *m, const double *y)
     eha_eval e;
     int i, rc;
     if (!m || !y) return EHA_ERR_NULL;
-    for (i = 0; i < m->n_state; ++i)
-        if (!isfinite(y[i])) return EHA_ERR_NONFINITE;
+    if (!all_finite(y, m->n_state)) return EHA_ERR_NONFINITE;
     e.node_state = m->node_state;
     e.s[0] = e.s[1] = 0.0;
     potentials(m, &e, y);
