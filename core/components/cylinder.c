@@ -87,9 +87,6 @@ int eha_cylinder_flows(const eha_inst *c, eha_eval *e, double *dy)
     }
     e->f[r] += ap * pa - ar * pb - ffr + fst;
     dy[c->q0] = qli;
-    e->scr[c->idx][0] = va;
-    e->scr[c->idx][1] = vb;
-    e->scr[c->idx][2] = qli;
     return EHA_OK;
 }
 
@@ -175,10 +172,11 @@ int eha_cylinder_check(const eha_inst *c, const eha_eval *e, const double *y)
 
 void eha_cylinder_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
-    (void)dy;
-    out[0] = e->scr[c->idx][0];
-    out[1] = e->scr[c->idx][1];
-    out[2] = e->scr[c->idx][2];
+    const double *q = c->p;
+    double x = e->x[c->node[2]];
+    out[0] = q[EHA_CYL_DEAD_A] + c->d[EHA_CYL_AP] * x;
+    out[1] = q[EHA_CYL_DEAD_B] + c->d[EHA_CYL_AR] * (q[EHA_CYL_STROKE] - x);
+    out[2] = dy[c->q0];
     out[3] = y[c->q0];
 }
 

@@ -43,7 +43,6 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     e->q[n] += flow;
     e->q[lo] -= flow;
     dy[c->q0] = flow;
-    e->scr[c->idx][0] = flow;
     return EHA_OK;
 }
 

@@ -43,7 +43,6 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     dy[c->q0] = q;
     dy[c->q0 + 1] = fabs(q);
     dy[c->q0 + 2] = q * dp;
-    e->scr[c->idx][0] = q;
     return EHA_OK;
 }
 
@@ -62,8 +61,8 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
 
 static void output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
-    (void)dy;
-    out[0] = e->scr[c->idx][0];
+    (void)e;
+    out[0] = dy[c->q0];
     out[1] = y[c->q0];
     out[2] = y[c->q0 + 1];
     out[3] = y[c->q0 + 2];

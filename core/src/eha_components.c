@@ -45,8 +45,8 @@ double eha_area(double d) { return 0.25 * 3.14159265358979323846 * d * d; }
 
 void eha_flow_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
-    (void)dy;
-    out[0] = e->scr[c->idx][0];
+    (void)e;
+    out[0] = dy[c->q0];
     out[1] = y[c->q0];
 }
 

@@ -160,13 +160,13 @@ static inline double eha_smoothstep(double z)
 double eha_area(double d);
 
 /* a two-port element passing flow [m^3/s] from its port 0 to its port 1: the
- * node sums, its volume quadrature (its first) and scratch 0 for its output */
+ * node sums and its volume quadrature (its first), whose derivative is also
+ * its flow output */
 static inline void eha_pass_flow(const eha_inst *c, eha_eval *e, double flow, double *dy)
 {
     e->q[c->node[0]] -= flow;
     e->q[c->node[1]] += flow;
     dy[c->q0] = flow;
-    e->scr[c->idx][0] = flow;
 }
 
 /* laminar valve flow G(lambda) dp with G = G_leak + (G_max - G_leak) lambda (docs/model.md [M5]) */
@@ -215,7 +215,7 @@ static inline void eha_jac_pass_dp(eha_jac *J, const eha_inst *c, double dflow_d
     eha_jac_pass(J, c->node[0], c->node[1], c->node[1], -dflow_ddp);
 }
 
-/* outputs "q" (scratch 0) and "vol" (its first quadrature) of a valve */
+/* outputs "q" (its first quadrature's derivative) and "vol" (that quadrature) of a valve */
 void eha_flow_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out);
 
 #ifdef __cplusplus
