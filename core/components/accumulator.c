@@ -40,7 +40,6 @@ static int setup(eha_inst *c, int *bad)
     return EHA_OK;
 }
 
-static void potential(const eha_inst *c, eha_eval *e, const double *y) { e->p[c->node[0]] = y[c->s0]; }
 
 /* the node's capacitance dV/dp [m^3/Pa] at pressure p with chamber volume vol on it */
 static double capacitance(const eha_inst *c, double p, double vol)
@@ -100,5 +99,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_accumulator = {
     "accumulator", "gas-charged accumulator (polytropic gas, pre-charge), the circuit's low-pressure reference",
     params, NP, ports, 1, states, 1, quads, 1, outputs, 3,
-    1, 0, 1, setup, potential, NULL, rates, init, check, output, jacobian,
+    1, 0, 1, setup, eha_potential_state, NULL, rates, init, check, output, jacobian,
 };

@@ -22,19 +22,13 @@ static const eha_var_desc outputs[] = {
     {"v", "m/s", 1e-2, "velocity"},
     {"a", "m/s**2", 1.0, "acceleration"}};
 
-static void potential(const eha_inst *c, eha_eval *e, const double *y)
-{
-    int n = c->node[0];
-    e->x[n] = y[c->s0];
-    e->v[n] = y[c->s0 + 1];
-    e->fl[n] = e->s[c->node[1]];
-}
+/* its potential: position and velocity are its states (eha_potential_state) */
 
 static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     int n = c->node[0];
     dy[c->s0] = y[c->s0 + 1];
-    dy[c->s0 + 1] = (e->f[n] - e->fl[n]) / c->p[MASS];
+    dy[c->s0 + 1] = (e->f[n] - e->s[c->node[1]]) / c->p[MASS];
     return EHA_OK;
 }
 
@@ -47,10 +41,14 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     for (k = 0; k < J->nd; ++k) J->jac[(r + 1) * J->ld + k] += J->df[n][k] / c->p[MASS];
 }
 
+/* pass 0 also gives the cylinders' force balance (their pass 1) the load */
 static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 {
-    (void)e;
-    if (pass == 0) { y[c->s0] = c->p[X0]; y[c->s0 + 1] = c->p[V0]; }
+    if (pass == 0) {
+        y[c->s0] = c->p[X0];
+        y[c->s0 + 1] = c->p[V0];
+        e->fl[c->node[0]] = e->s[c->node[1]];
+    }
     return EHA_OK;
 }
 
@@ -71,5 +69,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_mass = {
     "mass", "moving mass with an external force opposing extension",
     params, NP, ports, 2, states, 2, NULL, 0, outputs, 3,
-    1, 0, 0, NULL, potential, NULL, rates, init, check, output, jacobian,
+    1, 0, 0, NULL, eha_potential_state, NULL, rates, init, check, output, jacobian,
 };

@@ -17,12 +17,7 @@ static const eha_var_desc outputs[] = {
     {"vol", "m**3", 1e-6, "oil delivered"},
     {"energy", "J", 1.0, "hydraulic energy delivered"}};
 
-static void potential(const eha_inst *c, eha_eval *e, const double *y)
-{
-    (void)y;
-    e->p[c->node[0]] = c->p[PS];
-}
-
+/* its pressure: eha_potential_param (PS is its first parameter) */
 static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     double q = -e->q[c->node[0]];
@@ -49,5 +44,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_supply = {
     "supply", "constant-pressure supply",
     params, NP, ports, 1, NULL, 0, quads, 2, outputs, 3,
-    1, 0, 0, NULL, potential, NULL, rates, NULL, NULL, output, jacobian,
+    1, 0, 0, NULL, eha_potential_param, NULL, rates, NULL, NULL, output, jacobian,
 };

@@ -17,12 +17,7 @@ static int setup(eha_inst *c, int *bad)
     return EHA_OK;
 }
 
-static void potential(const eha_inst *c, eha_eval *e, const double *y)
-{
-    (void)y;
-    e->p[c->node[0]] = c->p[PT];
-}
-
+/* its pressure: eha_potential_param (PT is its first parameter) */
 static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 {
     (void)y;
@@ -33,5 +28,5 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 const eha_comp_class eha_comp_tank = {
     "tank", "reservoir at a fixed pressure",
     params, NP, ports, 1, NULL, 0, NULL, 0, NULL, 0,
-    1, 0, 1, setup, potential, NULL, NULL, init, NULL, NULL, NULL,
+    1, 0, 1, setup, eha_potential_param, NULL, NULL, init, NULL, NULL, NULL,
 };

@@ -47,11 +47,6 @@ double eha_bulk_modulus(double p, double beta, double air, double n, double p_at
     return bulk_modulus(p, beta, air, n, p_atm, p_vap, cav_tr);
 }
 
-static void potential(const eha_inst *c, eha_eval *e, const double *y)
-{
-    e->p[c->node[0]] = y[c->s0];
-}
-
 /* dp/dt = beta_eff / V (Q_in + Q_boundary). In the cavitating band a vapour
  * cavity forms while oil is drawn out (dp/dt -> 0 at the vapour pressure) and
  * collapses while it is refilled: refilling uses at least 1e-3 of the liquid
@@ -134,5 +129,5 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 const eha_comp_class eha_comp_volume = {
     "volume", "hydraulic volume node: pressure state of a line or chamber node",
     params, NP, ports, 1, states, 1, quads, 1, outputs, 2,
-    1, 0, 0, NULL, potential, NULL, rates, init, check, output, jacobian,
+    1, 0, 0, NULL, eha_potential_state, NULL, rates, init, check, output, jacobian,
 };

@@ -43,6 +43,23 @@ int eha_comp_find(const char *name)
 
 double eha_area(double d) { return 0.25 * 3.14159265358979323846 * d * d; }
 
+void eha_potential_state(const eha_inst *c, eha_eval *e, const double *y)
+{
+    int n = c->node[0];
+    if (eha_comp_get(c->cls)->ports[0].type == EHA_PORT_MECH) {
+        e->x[n] = y[c->s0];
+        e->v[n] = y[c->s0 + 1];
+    } else {
+        e->p[n] = y[c->s0];
+    }
+}
+
+void eha_potential_param(const eha_inst *c, eha_eval *e, const double *y)
+{
+    (void)y;
+    e->p[c->node[0]] = c->p[0];
+}
+
 void eha_flow_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
     (void)e;

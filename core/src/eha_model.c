@@ -292,10 +292,21 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
     for (i = 0; i < m->n_param; ++i) m->p[i] = m->param[i].def;
     /* the right-hand side flattened: potentials; flows, then rates */
     m->n_pot = m->n_op = m->n_check = m->n_output = 0;
+    m->n_pstate = m->n_mstate = m->n_pparam = 0;
     for (pass = 0; pass < 3; ++pass)
         for (i = 0; i < m->n_comp; ++i) {
             const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
-            if (pass == 0 && cl->potential) {
+            const eha_inst *c = &m->comp[i];
+            if (pass == 0 && cl->potential == eha_potential_param) {
+                m->pparam_node[m->n_pparam] = (unsigned char)c->node[0];
+                m->pparam_comp[m->n_pparam++] = (unsigned char)i;
+            } else if (pass == 0 && cl->potential == eha_potential_state && cl->ports[0].type == EHA_PORT_MECH) {
+                m->mstate_node[m->n_mstate] = (unsigned char)c->node[0];
+                m->mstate_src[m->n_mstate++] = (unsigned char)c->s0;
+            } else if (pass == 0 && cl->potential == eha_potential_state) {
+                m->pstate_node[m->n_pstate] = (unsigned char)c->node[0];
+                m->pstate_src[m->n_pstate++] = (unsigned char)c->s0;
+            } else if (pass == 0 && cl->potential) {
                 m->pot_comp[m->n_pot] = (unsigned char)i;
                 m->pot_fn[m->n_pot++] = cl->potential;
             } else if (pass > 0 && (pass == 1 ? cl->flows : cl->rates)) {
@@ -544,6 +555,12 @@ int eha_model_output_info(const eha_model *m, int i, const char **name, const ch
 static inline void potentials(const eha_model *m, eha_eval *e, const double *y)
 {
     int i;
+    for (i = 0; i < m->n_pstate; ++i) e->p[m->pstate_node[i]] = y[m->pstate_src[i]];
+    for (i = 0; i < m->n_mstate; ++i) {
+        e->x[m->mstate_node[i]] = y[m->mstate_src[i]];
+        e->v[m->mstate_node[i]] = y[m->mstate_src[i] + 1];
+    }
+    for (i = 0; i < m->n_pparam; ++i) e->p[m->pparam_node[i]] = m->comp[m->pparam_comp[i]].p[0];
     for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot_comp[i]], e, y);
 }
 

@@ -67,7 +67,7 @@ typedef struct eha_eval {
     double x[EHA_MAXNODE];     /* mechanical node position [m] */
     double v[EHA_MAXNODE];     /* mechanical node velocity [m/s] */
     double f[EHA_MAXNODE];     /* net force on a mechanical node, + along + x [N] */
-    double fl[EHA_MAXNODE];    /* external load on a mechanical node, opposing + x [N] (potential phase) */
+    double fl[EHA_MAXNODE];    /* external load on a mechanical node, opposing + x [N] (init: pass 0) */
     double s[EHA_MAXNODE];     /* signal node value (inputs, servo speed ...) */
     double scr[EHA_MAXCOMP][EHA_MAXSCR];
     double p_ref;              /* low-pressure reference of the circuit (tank / accumulator) [Pa] */
@@ -158,6 +158,14 @@ static inline double eha_smoothstep(double z)
 }
 /* the (positive) piston area of a bore of diameter d [m^2] */
 double eha_area(double d);
+
+/* Potential callbacks that the compiled circuit runs as plain copies, without
+ * a call, when a class names them as its potential: port 0's potential is
+ * the first state (a hydraulic port's pressure; a mechanical port's position,
+ * and its velocity the second state), or port 0's pressure is the first
+ * parameter (a fixed pressure). */
+void eha_potential_state(const eha_inst *c, eha_eval *e, const double *y);
+void eha_potential_param(const eha_inst *c, eha_eval *e, const double *y);
 
 /* a two-port element passing flow [m^3/s] from its port 0 to its port 1: the
  * node sums and its volume quadrature (its first), whose derivative is also
