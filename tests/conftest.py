@@ -4,8 +4,16 @@ same view."""
 
 import importlib.util
 import os
+import signal
 import sys
 from pathlib import Path
+
+# A test run started in the background of a non-interactive shell inherits SIGINT ignored,
+# and so would every subprocess it starts: the Ctrl-C tests would then wait forever. Give
+# this process Python's own handler, so that the children start with the default, as they
+# do under an interactive shell or CI.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 _FROM_SRC = importlib.util.find_spec("ehalab") is None

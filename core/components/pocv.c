@@ -15,7 +15,7 @@ static const eha_param_desc params[NP] = {
     {".transition_pressure", "Pa", 0.5e5, 1.0, 1e7, "pressure band over which a POCV goes from closed to fully open"},
     {".conductance", "m**3/(s*Pa)", 2.7e-9, 1e-15, 1e-5, "fully open POCV conductance (24 L/min at 1.5 bar)"},
     {".leak_conductance", "m**3/(s*Pa)", 1e-15, 0.0, 1e-7, "closed POCV leakage conductance (regularisation)"},
-    {".pilot_ratio", "", 0.0, 0.0, 100.0, "pilot area ratio phi: opens on (p_low - p_line) + phi (p_pilot - p_low) > cracking pressure; 0 = fixed pilot pressure"},
+    {".pilot_ratio", "", 3.0, 0.0, 100.0, "pilot area ratio phi: opens on (p_low - p_line) + phi (p_pilot - p_low) > cracking pressure; 0 = the fixed pilot pressure of the paper's model"},
 };
 static const eha_port_desc ports[] = {
     {"line", EHA_PORT_HYD, "the line it feeds or drains"},

@@ -397,7 +397,9 @@ DAMPING = Range("plant.cylinder.viscous_damping", 500.0, 2000.0)
 LEAKAGE = Range("plant.cylinder.leakage_resistance", 1e13, 1e15)
 ETA_V = Range("plant.pump.volumetric_efficiency", 0.90, 0.98)
 SERVO = Range("plant.servo.time_constant", 0.0, 0.005)
-PLANT = (DAMPING, LEAKAGE, ETA_V, SERVO)
+#: 0 = the fixed-pilot model (opens at plant.pocv.pilot_pressure), 5 = a high area ratio
+PILOT = Range("plant.pocv.pilot_ratio", 0.0, 5.0)
+PLANT = (DAMPING, LEAKAGE, ETA_V, SERVO, PILOT)
 #: AFSMC choices the paper leaves open (docs/controllers.md, section 12)
 R0 = Range("controller.afsmc.r0", 0.0, 0.18)
 DELTA2 = Range("controller.afsmc.delta_2", 1e4, 2.5e5)
@@ -701,9 +703,10 @@ CLAIMS: list[Claim] = [
     Claim("c3-afsmc-1mm", C3, "12", "keeping the steady-state error within 1 mm", "<= 1 mm",
           _m_c3_afsmc, "{value:.2f} mm", "AFSMC max |e| for t >= 10 s (second period) <= 1 mm",
           lambda m: m["value"] <= 1.0,
-          note="Reproduced, narrowly: the largest error over the ranges is 0.98 mm, at a 5 ms servo "
-               "lag (0.68 mm with the ideal servo).",
-          status="reproduced", ranges=SINE),
+          note="Calibrated on the servo lag only: 0.44-0.48 mm for a lag up to 4 ms, then a "
+               "cliff (1.07 mm at 5 ms; it holds below 4.9 ms). With the paper's fixed-pilot "
+               "POCV (pilot_ratio = 0) it is 0.68 mm, 0.98 mm at 5 ms.",
+          status="calibrated", ranges=_cal(SINE, time_constant=(0.0, 0.0049))),
     Claim("c3-afsmc-initial", C3, "12",
           "at the initial stage, the piston can track the reference with great accuracy",
           "accurate from the start", _m_c3_afsmc_initial,
@@ -721,8 +724,10 @@ CLAIMS: list[Claim] = [
           "P1 > P2 in {ext:.0f} % of extension, P2 > P1 in {ret:.0f} % of retraction",
           ">= 90 % of the samples of the second period on each side",
           lambda m: m["value"] >= 90.0,
-          note="Calibrated on the servo lag only (up to about 4.5 ms; 89 % at 4.8 ms).",
-          status="calibrated", ranges=_cal(SINE, time_constant=(0.0, 0.0045))),
+          note="Reproduced up to a 5 ms servo lag (91 % / 93 % there; it fails above 5.2 ms). "
+               "With the paper's fixed-pilot POCV (pilot_ratio = 0) it was calibrated: it "
+               "held only up to about 4.5 ms.",
+          status="reproduced", ranges=SINE),
     Claim("c3-p2-greater", C3, "13",
           "The P_2 pressure is persistently greater than P_1 since chamber 2's effective area "
           "is always smaller", "P2 > P1", lambda runs: _peak_ratio(runs, C3),
@@ -742,7 +747,7 @@ CLAIMS: list[Claim] = [
           note="r keeps creeping up slowly because s phi(s) >= 0 (docs/controllers.md, "
                "section 7). "
                "Calibrated, and only because r barely moves: r0 = 0.15 and delta_2 = 5e4 almost "
-               "freeze r. From r0 = 0 it reaches 0.014 after 20 s (drift 63 %); our figure 14 "
+               "freeze r. From r0 = 0 it reaches 0.015 after 20 s (drift 65 %); our figure 14 "
                "shows r stepping at each stroke reversal, not settling.",
           status="calibrated",
           ranges=_cal(SINE,
@@ -753,8 +758,8 @@ CLAIMS: list[Claim] = [
           lambda m: abs(m["value"] - 0.147) <= 0.25 * 0.147,
           note="The paper gives no unit for r; ours is in rad/s of pump speed, added to u "
                "(docs/controllers.md). The agreement in value may be a coincidence of units. "
-               "Calibrated: the final r is essentially the chosen r0 = 0.15 (from r0 = 0: 0.014, "
-               "from 0.05: 0.051); it matches 0.147 only for r0 above 0.105.",
+               "Calibrated: the final r is essentially the chosen r0 = 0.15 (from r0 = 0: 0.015, "
+               "from 0.05: 0.051); it matches 0.147 only for r0 above 0.109.",
           status="calibrated", ranges=_cal(SINE, r0=(0.11, 0.18))),
     # --- case 4 --------------------------------------------------------------
     Claim("c4-afsmc-1.5mm", C4, "16",
@@ -762,8 +767,10 @@ CLAIMS: list[Claim] = [
           _m_c4_afsmc, "{value:.2f} mm", "AFSMC max |e| for t >= 10 s <= 1.5 mm",
           lambda m: m["value"] <= 1.5,
           note="'Steady state' = after five periods, once the Fourier approximator has "
-               "learnt the periodic load.",
-          status="reproduced", ranges=SINE),
+               "learnt the periodic load. Calibrated on the initial fuzzy gain: from r0 = 0 "
+               "the error is 1.65 mm (it holds for r0 above 0.013; 1.47 mm from r0 = 0 with "
+               "the paper's fixed-pilot POCV, pilot_ratio = 0).",
+          status="calibrated", ranges=_cal(SINE, r0=(0.013, 0.18))),
     Claim("c4-asmc-larger", C4, "16",
           "the position error of the ASMC ... was greater (within +-10 mm)", "+-10 mm",
           _m_c4_asmc, "{value:.2f} mm ({ratio:.1f}x AFSMC)",
