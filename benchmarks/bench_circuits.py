@@ -51,7 +51,10 @@ from ehalab.simulate import Plant
 jobs, repeat = json.loads(sys.argv[1]), int(sys.argv[2])
 out = {}
 for case, ctl in jobs:
-    sc = ehalab.load_scenario(case)
+    try:  # the fused plant's fixed pilot: pilot ratio 0 (a key the fused front lacks)
+        sc = ehalab.load_scenario(case, ["plant.pocv.pilot_ratio=0"])
+    except Exception:
+        sc = ehalab.load_scenario(case)
     best = 1e9
     for _ in range(repeat):
         pl, b = Plant(sc), Builtin(ctl, sc)
