@@ -313,6 +313,7 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
                 m->op_comp[m->n_op] = (unsigned char)i;
                 m->op_fn[m->n_op++] = pass == 1 ? cl->flows : cl->rates;
             }
+            if (pass == 1 && i == m->n_comp - 1) m->n_flowop = m->n_op;
         }
     for (i = 0; i < m->n_comp; ++i) {
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
@@ -485,6 +486,7 @@ int eha_model_set_params(eha_model *m, const double *p, int n, int *bad)
         }
         if (c->active > 0 && c->s0 + c->active > m->n_active) m->n_active = c->s0 + c->active;
     }
+    for (i = 0; i < m->n_pparam; ++i) m->pparam_val[i] = m->comp[m->pparam_comp[i]].p[0];
     m->ready = 1;
     return EHA_OK;
 }
@@ -560,7 +562,7 @@ static inline void potentials(const eha_model *m, eha_eval *e, const double *y)
         e->x[m->mstate_node[i]] = y[m->mstate_src[i]];
         e->v[m->mstate_node[i]] = y[m->mstate_src[i] + 1];
     }
-    for (i = 0; i < m->n_pparam; ++i) e->p[m->pparam_node[i]] = m->comp[m->pparam_comp[i]].p[0];
+    for (i = 0; i < m->n_pparam; ++i) e->p[m->pparam_node[i]] = m->pparam_val[i];
     for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot_comp[i]], e, y);
 }
 
@@ -589,7 +591,10 @@ static inline int all_finite(const double *x, int n)
     return acc == 0.0;
 }
 
-static inline int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+/* the circuit at (t, y, in) through its first nop calls of the flows+rates
+ * list (n_op: all; n_flowop: the node sums only) */
+static inline int eval_n(const eha_model *m, eha_eval *e, double t, const double *y, const double *in,
+                         double *dy, int nop)
 {
     int i, rc;
     e->t = t;
@@ -598,9 +603,14 @@ static inline int eval(const eha_model *m, eha_eval *e, double t, const double *
     e->s[0] = in[EHA_IN_U];
     e->s[1] = in[EHA_IN_F];
     potentials(m, e, y);
-    for (i = 0; i < m->n_op; ++i)
+    for (i = 0; i < nop; ++i)
         if ((rc = m->op_fn[i](&m->comp[m->op_comp[i]], e, y, dy)) != EHA_OK) return rc;
     return EHA_OK;
+}
+
+static inline int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+{
+    return eval_n(m, e, t, y, in, dy, m->n_op);
 }
 
 int eha_model_rhs(const eha_model *m, double t, const double *y, const double *in, double *dy)
@@ -625,7 +635,7 @@ int eha_model_jacobian(const eha_model *m, double t, const double *y, const doub
     memset(jac, 0, sizeof(double) * (size_t)(m->n_state * ld));
     if (m->jac_analytic && nd <= EHA_JACMAX) {
         eha_jac J;
-        rc = eval(m, &e, t, y, in, dy);
+        rc = eval_n(m, &e, t, y, in, dy, m->n_flowop); /* the node sums the blocks need */
         if (n_rhs) *n_rhs = 1;
         if (rc != EHA_OK) return rc;
         J.nd = nd;

@@ -56,12 +56,13 @@ typedef struct eha_model {
     /* the right-hand side, flattened at compile time: the potential
      * callbacks, then the flows and the rates callbacks in one list (rates
      * after every flows), each with its component */
-    int n_pot, n_op, n_check, n_output;
+    int n_pot, n_op, n_flowop, n_check, n_output;
     /* potentials run as copies (eha_potential_state / _param): hydraulic
      * node <- state, mechanical node <- two states, node <- parameter 0 */
     int n_pstate, n_mstate, n_pparam;
     unsigned char pstate_node[EHA_MAXCOMP], mstate_node[EHA_MAXCOMP], pparam_node[EHA_MAXCOMP];
     unsigned char pstate_src[EHA_MAXCOMP], mstate_src[EHA_MAXCOMP], pparam_comp[EHA_MAXCOMP];
+    double pparam_val[EHA_MAXCOMP];      /* those parameters (set with the parameters) */
     unsigned char pot_comp[EHA_MAXCOMP], op_comp[2 * EHA_MAXCOMP];
     unsigned char check_comp[EHA_MAXCOMP], output_comp[EHA_MAXCOMP];
     void (*pot_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *);
