@@ -1,5 +1,6 @@
 /* eha_model.c - the compiled circuit: netlist compilation, parameter table,
- * and the right-hand side as three passes over the components
+ * the right-hand side as lists flattened at compile time (potentials, then
+ * flows and rates) and its Jacobian from the components' blocks
  * (eha_model.h, eha_component.h, docs/circuits.md). */
 #include "eha/eha_model.h"
 
@@ -310,8 +311,8 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
                 m->pot_comp[m->n_pot] = (unsigned char)i;
                 m->pot_fn[m->n_pot++] = cl->potential;
             } else if (pass > 0 && (pass == 1 ? cl->flows : cl->rates)) {
-                m->op_comp[m->n_op] = (unsigned char)i;
-                m->op_fn[m->n_op++] = pass == 1 ? cl->flows : cl->rates;
+                m->op[m->n_op].comp = (int)(i * (int)sizeof(eha_inst));
+                m->op[m->n_op++].fn = pass == 1 ? cl->flows : cl->rates;
             }
             if (pass == 1 && i == m->n_comp - 1) m->n_flowop = m->n_op;
         }
@@ -603,8 +604,10 @@ static inline int eval_n(const eha_model *m, eha_eval *e, double t, const double
     e->s[0] = in[EHA_IN_U];
     e->s[1] = in[EHA_IN_F];
     potentials(m, e, y);
-    for (i = 0; i < nop; ++i)
-        if ((rc = m->op_fn[i](&m->comp[m->op_comp[i]], e, y, dy)) != EHA_OK) return rc;
+    for (i = 0; i < nop; ++i) {
+        const struct eha_op *o = &m->op[i];
+        if ((rc = o->fn((const eha_inst *)((const char *)m->comp + o->comp), e, y, dy)) != EHA_OK) return rc;
+    }
     return EHA_OK;
 }
 

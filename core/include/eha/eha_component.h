@@ -4,8 +4,8 @@
  *
  * A component class is a table: its parameters (key, unit, default, range,
  * doc), its ports (hydraulic, mechanical or signal), its dynamic states and
- * quadratures, its outputs, and up to five callbacks that the compiled
- * circuit (eha_model.c) calls in this order on every right-hand side:
+ * quadratures, its outputs, and the callbacks that the compiled circuit
+ * (eha_model.c) calls in this order on every right-hand side:
  *
  *   potential  nodes it defines from its states or parameters (a volume's
  *              pressure, a mass's position and velocity, a servo's speed)
@@ -15,9 +15,11 @@
  *              summed (a node pressure, a mass's velocity)
  *
  * plus setup (parameter cross-checks and derived constants, once per
- * parameter set), init (initial state, two passes) and check (physical range
- * of an accepted state). Callbacks never allocate, never print, and return an
- * eha_status where they can fail. Gauge pressures throughout. */
+ * parameter set), init (initial state, two passes), check (physical range
+ * of an accepted state), output, and optionally jacobian (its analytic
+ * Jacobian block; docs/circuits.md, "the analytic Jacobian"). Callbacks
+ * never allocate, never print, and return an eha_status where they can
+ * fail. Gauge pressures throughout. */
 #ifndef EHA_COMPONENT_H
 #define EHA_COMPONENT_H
 

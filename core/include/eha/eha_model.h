@@ -63,10 +63,13 @@ typedef struct eha_model {
     unsigned char pstate_node[EHA_MAXCOMP], mstate_node[EHA_MAXCOMP], pparam_node[EHA_MAXCOMP];
     unsigned char pstate_src[EHA_MAXCOMP], mstate_src[EHA_MAXCOMP], pparam_comp[EHA_MAXCOMP];
     double pparam_val[EHA_MAXCOMP];      /* those parameters (set with the parameters) */
-    unsigned char pot_comp[EHA_MAXCOMP], op_comp[2 * EHA_MAXCOMP];
+    unsigned char pot_comp[EHA_MAXCOMP];
     unsigned char check_comp[EHA_MAXCOMP], output_comp[EHA_MAXCOMP];
     void (*pot_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *);
-    int (*op_fn[2 * EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
+    struct eha_op {
+        int (*fn)(const eha_inst *, eha_eval *, const double *, double *);
+        int comp;                           /* byte offset of its component in comp[] */
+    } op[2 * EHA_MAXCOMP];
     const eha_comp_class *cls[EHA_MAXCOMP];   /* each component's class */
     /* the analytic Jacobian: 1 when every component with flows or rates has a
      * block; the blocks in call order (flows-only components first) */
