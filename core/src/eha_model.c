@@ -320,7 +320,11 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
         m->cls[i] = cl;
         if (cl->check) m->check_comp[m->n_check++] = (unsigned char)i;
-        if (cl->output) m->output_comp[m->n_output++] = (unsigned char)i;
+        if (cl->output) {
+            m->outop[m->n_output].fn = cl->output;
+            m->outop[m->n_output].comp = (int)(i * (int)sizeof(eha_inst));
+            m->outop[m->n_output++].o0 = m->comp[i].o0;
+        }
     }
     /* the Jacobian blocks: flows-only components first, then those with rates */
     m->jac_analytic = 1;
@@ -684,18 +688,26 @@ int eha_model_jacobian(const eha_model *m, double t, const double *y, const doub
     return EHA_OK;
 }
 
-int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out)
+int eha_model_outputs_raw(const eha_model *m, double t, const double *y, const double *in, double *raw)
 {
     eha_eval e;
-    double dy[EHA_MAXSTATE], raw[EHA_MAXOUT];
+    double dy[EHA_MAXSTATE];
     int i, rc;
-    if (!m || !y || !in || !out) return EHA_ERR_NULL;
+    if (!m || !y || !in || !raw) return EHA_ERR_NULL;
     if (!m->ready) return EHA_ERR_USAGE;
     if ((rc = eval(m, &e, t, y, in, dy)) != EHA_OK) return rc;
     for (i = 0; i < m->n_output; ++i) {
-        const eha_inst *c = &m->comp[m->output_comp[i]];
-        m->cls[c->idx]->output(c, &e, y, dy, raw + c->o0);
+        const struct eha_outop *o = &m->outop[i];
+        o->fn((const eha_inst *)((const char *)m->comp + o->comp), &e, y, dy, raw + o->o0);
     }
+    return EHA_OK;
+}
+
+int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out)
+{
+    double raw[EHA_MAXOUT];
+    int i, rc;
+    if ((rc = eha_model_outputs_raw(m, t, y, in, out ? raw : NULL)) != EHA_OK) return rc;
     for (i = 0; i < m->n_out; ++i) out[m->out_slot[i]] = raw[i];
     return EHA_OK;
 }

@@ -59,6 +59,15 @@ int eha_sim_column_index(const eha_model *m, const char *name)
     return -1;
 }
 
+/* the component-order index of output column col (-1 stays -1) */
+static int raw_index(const eha_model *m, int col)
+{
+    int k;
+    for (k = 0; col >= 0 && k < m->n_out; ++k)
+        if (m->out_slot[k] == col) return k;
+    return -1;
+}
+
 static double now(const eha_sim *s) { return s->t0 + (double)s->k * s->ts; }
 
 int eha_sim_init(eha_sim *s, const eha_model *model, const eha_solver *solver,
@@ -82,10 +91,12 @@ int eha_sim_init(eha_sim *s, const eha_model *model, const eha_solver *solver,
     s->t0 = t0;
     s->ts = ts;
     s->k = 0;
-    for (i = 0; i < EHA_NMS; ++i) s->ms_out[i] = eha_model_output_index(model, ms_names[i]);
+    /* the measured and extra columns as indices of the outputs in component
+     * order (eha_model_outputs_raw: no reordering per sample) */
+    for (i = 0; i < EHA_NMS; ++i) s->ms_out[i] = raw_index(model, eha_model_output_index(model, ms_names[i]));
     s->n_extra = 0;
     for (i = 0; i < model->n_out; ++i)
-        if (!is_sim_name(model->out_name[i])) s->extra_out[s->n_extra++] = i;
+        if (!is_sim_name(model->out_name[i])) s->extra_out[s->n_extra++] = raw_index(model, i);
     in[EHA_IN_U] = 0.0; /* at rest */
     in[EHA_IN_F] = eha_signal_value(load, t0);
     rc = eha_model_initial_state(model, t0, in, s->y);
@@ -138,7 +149,7 @@ int eha_sim_measure(eha_sim *s, eha_meas *m)
      * held over the last period */
     in[EHA_IN_U] = s->u_last;
     in[EHA_IN_F] = eha_signal_value(&s->load, t);
-    if ((rc = eha_model_outputs(&s->model, t, s->y, in, out)) != EHA_OK) return rc;
+    if ((rc = eha_model_outputs_raw(&s->model, t, s->y, in, out)) != EHA_OK) return rc;
     if ((rc = eha_signal_eval(&s->ref, t, r)) != EHA_OK) return rc;
     xm = eha_sensor_sample(&s->rng, s->noise_sd, s->quantum, ms(s, out, EHA_MS_X));
     s->x_meas = xm;
@@ -164,7 +175,7 @@ int eha_sim_record(eha_sim *s, double u, const eha_ctrl_out *co, double *row)
     in[EHA_IN_U] = u;
     in[EHA_IN_F] = eha_signal_value(&s->load, t);
     /* outputs with the command just decided (omega follows u at once for an ideal servo) */
-    if ((rc = eha_model_outputs(&s->model, t, s->y, in, out)) != EHA_OK) return rc;
+    if ((rc = eha_model_outputs_raw(&s->model, t, s->y, in, out)) != EHA_OK) return rc;
     eha_signal_eval(&s->ref, t, r);
     memset(row, 0, sizeof(double) * EHA_NSIMCOL);
     row[EHA_OUT_T] = t;

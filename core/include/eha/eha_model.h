@@ -64,7 +64,11 @@ typedef struct eha_model {
     unsigned char pstate_src[EHA_MAXCOMP], mstate_src[EHA_MAXCOMP], pparam_comp[EHA_MAXCOMP];
     double pparam_val[EHA_MAXCOMP];      /* those parameters (set with the parameters) */
     unsigned char pot_comp[EHA_MAXCOMP];
-    unsigned char check_comp[EHA_MAXCOMP], output_comp[EHA_MAXCOMP];
+    unsigned char check_comp[EHA_MAXCOMP];
+    struct eha_outop {                      /* the output callbacks */
+        void (*fn)(const eha_inst *, const eha_eval *, const double *, const double *, double *);
+        int comp, o0;                       /* byte offset of the component, first output */
+    } outop[EHA_MAXCOMP];
     void (*pot_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *);
     struct eha_op {
         int (*fn)(const eha_inst *, eha_eval *, const double *, double *);
@@ -119,6 +123,8 @@ int eha_model_jacobian(const eha_model *m, double t, const double *y, const doub
                        const double *f0, double *jac, int ld, int *n_rhs);
 /* outputs at (t, y, in) into out[n_out] */
 int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out);
+/* the same in component order: raw[k] is column out_slot[k] of eha_model_outputs */
+int eha_model_outputs_raw(const eha_model *m, double t, const double *y, const double *in, double *raw);
 /* initial state at t0 for the inputs in */
 int eha_model_initial_state(const eha_model *m, double t0, const double *in, double *y);
 /* physical-range check of an accepted state (EHA_ERR_STATE / NONFINITE) */

@@ -51,7 +51,8 @@ typedef struct eha_sim {
     double x_meas;
     int have_meas;
     /* row layout: model output of each measured signal (-1 none), the
-     * outputs appended after the sim columns */
+     * outputs appended after the sim columns; both as indices of the outputs
+     * in component order (eha_model_outputs_raw) */
     int ms_out[EHA_NMS];
     int n_extra, extra_out[EHA_MAXOUT];
     /* failure report */
