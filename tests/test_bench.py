@@ -88,3 +88,33 @@ def test_bad_names_are_clear_errors(tmp_path):
         bench.bench(tmp_path / "x", quick=True, controllers=["nope"], progress=False)
     with pytest.raises(ValueError, match="bench case 'case9'"):
         bench.bench(tmp_path / "x", quick=True, cases=["case9"], progress=False)
+
+
+def test_circuit_case_league_has_every_controller_and_its_na_rows(quick):
+    # valve-cylinder-step (in --quick): the applicable controllers ranked with finite
+    # metrics, then every other one as n/a with its reason, none dropped
+    js = json.loads((quick / "league.json").read_text())
+    c = js["cases"]["valve-cylinder-step"]
+    assert c["circuit"] == "valve-cylinder" and c["nominal_model"]["actuator"] == "valve"
+    rows = c["rows"]
+    assert [r["controller"] for r in rows if r["rank"] is None] == \
+        [e.name for e in bench.CONTROLLERS if bench.not_applicable(e.name, "valve-cylinder-step")]
+    assert {r["controller"] for r in rows} == {e.name for e in bench.CONTROLLERS}
+    na = {r["controller"]: r["na"] for r in rows if r["rank"] is None}
+    assert set(na) == {"arc", "pid-paper", "asmc-paper", "afsmc-paper"}
+    assert "pump" in na["arc"] and all("paper" in na[n] for n in na if n != "arc")
+    ranked = [r for r in rows if r["rank"] is not None]
+    assert [r["rank"] for r in ranked] == list(range(1, len(ranked) + 1))
+    for r in ranked:
+        assert r["failures"] == 0, r
+        for k in ("nominal_steady_error", "nominal_rmse", "nominal_tv_u", "nominal_energy",
+                  "nominal_saturated", "mc_p50", "mc_p95", "p95_all"):
+            assert r[k] is not None and np.isfinite(r[k]), (r["controller"], k)
+        assert 0 < r["nominal_energy"]  # the supply delivers energy (no pump on this circuit)
+    # the valve circuit has no servo: its spool's dynamics stand in (not in --quick's three)
+    assert "servo" not in " ".join(c["variants"])
+    md = (quick / "league.md").read_text()
+    html = (quick / "league.html").read_text()
+    for n, why in na.items():
+        assert f"| n/a | `{n}` | {why} |" in md
+        assert why in html or why.replace("'", "&#x27;") in html

@@ -30,7 +30,7 @@ const char *eha_batch_metric_unit(int i)
 
 /* streaming accumulator of the window metrics */
 typedef struct acc {
-    int c_q, c_en;      /* columns of the pump flow and energy, -1 if the circuit has none */
+    int c_q, c_en;      /* columns of the pump flow and of the source energy (pump or supply), -1 if none */
     double t0;          /* window start and ITAE origin */
     int started;        /* a window sample has been seen */
     double tp, aep, e2p, wp, up, u2p, php; /* previous window sample */
@@ -45,6 +45,8 @@ static void acc_init(acc *a, double t0, const eha_model *m)
     a->t0 = t0;
     a->c_q = eha_sim_column_index(m, "q_pump");
     a->c_en = eha_sim_column_index(m, "energy_pump");
+    if (a->c_en < 0) /* no pump: the energy the circuit's supply delivers, int Q_s p_s dt */
+        a->c_en = eha_sim_column_index(m, "energy_supply");
 }
 
 /* returns EHA_ERR_NONFINITE if a value entering a metric is not finite */

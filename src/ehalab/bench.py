@@ -70,6 +70,12 @@ class Entry:
         None: the controller needs more than the position (not applicable).
     paper : bool
         The paper's controller as the paper gives it (not tuned here).
+    model : str
+        Its nominal plant model, a key of :data:`ehalab.bench_circuits.MODELS`
+        (``"none"``, ``"velocity"``, ``"third-order"``, ``"pump-force"``): decides
+        the circuits it applies to (docs/bench.md, "Circuits").
+    needs : tuple of str
+        The measured signals it reads under ideal sensing.
     """
 
     name: str
@@ -78,6 +84,8 @@ class Entry:
     gains: dict = field(default_factory=dict)
     position_only: dict | None = field(default_factory=dict)
     paper: bool = False
+    model: str = "none"
+    needs: tuple[str, ...] = ("x",)
 
 
 def _k(builtin: str, **kw) -> dict:
@@ -95,25 +103,33 @@ TUNED: dict[str, dict[str, float]] = {
     "vffpi": {},   # kp 505, ki 18300: the C defaults
 }
 
+#: the SMC family's nominal model (the third-order x(3) = f + g_n u) and what it reads
+SMC = {"model": "third-order", "needs": ("x", "v", "a")}
+
+#: the league's controllers, in one place: a new one is one line here (and its
+#: search space in TUNING["params"] if it is tuned)
 CONTROLLERS: list[Entry] = [
     Entry("pid-paper", "pid", "the paper's PID (Kp 0.43 rpm/mm, literal: derivative of e, no "
           "filter)", paper=True),
     Entry("pid", "pid", "PID, derivative on measurement, 20 ms derivative filter, anti-windup",
           {**_k("pid", derivative_on_measurement=1.0, derivative_filter=0.02, anti_windup=1.0),
            **_k("pid", **TUNED["pid"])}),
-    Entry("vffpi", "vffpi", "velocity feed-forward + PI", _k("vffpi", **TUNED["vffpi"])),
-    Entry("adrc", "adrc", "linear ADRC, first-order ESO", _k("adrc", **TUNED["adrc"])),
+    Entry("vffpi", "vffpi", "velocity feed-forward + PI", _k("vffpi", **TUNED["vffpi"]),
+          model="velocity"),
+    Entry("adrc", "adrc", "linear ADRC, first-order ESO", _k("adrc", **TUNED["adrc"]),
+          model="velocity"),
     Entry("arc", "arc", "backstepping adaptive robust control (Yao), pressure feedback",
-          _k("arc", **TUNED["arc"]), position_only=None),
+          _k("arc", **TUNED["arc"]), position_only=None, model="pump-force",
+          needs=("x", "v", "p1", "p2")),
     Entry("asmc-paper", "asmc", "the paper's ASMC (sign law, eta = 1.5 rad/s)",
-          position_only=_k("asmc", sensing=1.0), paper=True),
+          position_only=_k("asmc", sensing=1.0), paper=True, **SMC),
     Entry("asmc-bl", "asmc", "ASMC with a boundary layer",
-          _k("asmc", **TUNED["asmc-bl"]), position_only=_k("asmc", sensing=1.0)),
+          _k("asmc", **TUNED["asmc-bl"]), position_only=_k("asmc", sensing=1.0), **SMC),
     Entry("afsmc-paper", "afsmc", "the paper's AFSMC (our defaults, docs/controllers.md)",
-          position_only=_k("afsmc", sensing=1.0), paper=True),
+          position_only=_k("afsmc", sensing=1.0), paper=True, **SMC),
     Entry("afsmc-ff", "afsmc", "AFSMC with velocity feed-forward (k_v), gains tuned like the "
           "others", {**_k("afsmc", k_v=KV), **_k("afsmc", **TUNED["afsmc-ff"])},
-          position_only=_k("afsmc", sensing=1.0)),
+          position_only=_k("afsmc", sensing=1.0), **SMC),
 ]
 
 
@@ -136,6 +152,10 @@ VARIANTS: list[Variant] = [
     Variant("coulomb", "plant.cylinder.coulomb_friction", (100.0,), ("Coulomb 100 N",)),
     Variant("servo", "plant.servo.natural_frequency", (200.0,), ("servo 2nd order 200 rad/s",),
             {"plant.servo.damping_ratio": 0.7}),
+    # in the servo's place on the valve circuit (no servo there): its spool, already
+    # 2nd order at 188 rad/s (30 Hz), slowed to about half (a 16 Hz proportional valve)
+    Variant("spool", "plant.valve.natural_frequency", (100.0,), ("spool 2nd order 100 rad/s",),
+            {"plant.valve.damping_ratio": 0.7}),
     Variant("leakage", "plant.cylinder.leakage_resistance", (1e13,), ("leakage x10",)),
     Variant("position-only", "sensor.position_noise", (5e-6,),
             ("position only, 5 um noise, 1 um quantum",), {"sensor.position_quantum": 1e-6},
@@ -154,10 +174,26 @@ MC_DISTS = [
     "plant.servo.time_constant=uniform(0s,5ms)",
 ]
 
-CASES = ["case1-step-100kg", "case1-step-130kg", "case2-multistep", "case3-sine",
-         "case4-afsmc-vs-asmc"]
-#: start of the steady window of the sine cases [s]
+#: what the Monte Carlo draws on another circuit: MC_DISTS' keys that the circuit has, plus
+#: these (the valve circuit has no pump or servo: the valve's flow gain and spool bandwidth
+#: stand in for eta_v and the servo lag; an accumulator loses pre-charge in service)
+MC_CIRCUIT_DISTS = {
+    "eha-accumulator": ["plant.accumulator.precharge_pressure=uniform(4bar,6bar)"],
+    "valve-cylinder": ["plant.valve.rated_flow=uniform(9L/min,11L/min)",
+                       "plant.valve.natural_frequency=uniform(150,250)",
+                       "plant.supply.pressure=uniform(90bar,110bar)"],
+}
+
+PAPER_CASES = ["case1-step-100kg", "case1-step-130kg", "case2-multistep", "case3-sine",
+               "case4-afsmc-vs-asmc"]
+#: a step and a sine tracking case on each other bundled circuit
+CIRCUIT_CASES = ["eha-accumulator-step", "eha-accumulator-sine", "eha-double-rod-step",
+                 "eha-double-rod-sine", "valve-cylinder-step", "valve-cylinder-sine"]
+CASES = PAPER_CASES + CIRCUIT_CASES
+#: start of the steady window of the paper's sine cases [s]: the second half of every sine
+#: case's run
 T_STEADY = 10.0
+QUICK_CASES = ["case1-step-100kg", "case3-sine", "valve-cylinder-step"]
 
 #: one tuning procedure for every tuned controller: the same budget and objective
 TUNING = {
@@ -190,16 +226,54 @@ def _is_step(case: str) -> bool:
     return load_scenario(case)["reference.kind"] == "steps"
 
 
+@cache
+def _case_info(case: str) -> tuple[float, frozenset]:
+    """Duration [s] and scenario keys of a case."""
+    from .scenario import load_scenario, schema
+
+    sc = load_scenario(case)
+    return sc["sim.duration"], frozenset(schema(sc.circuit))
+
+
 def _case_overrides(case: str, entry: Entry, quick: bool) -> tuple[dict, float | None]:
-    """Overrides of a case for a controller, and its metrics window start."""
+    """Overrides of a case for a controller, and its metrics window start (the second
+    half of a sine case's run)."""
+    from .bench_circuits import circuit_overrides
+
     ov = dict(entry.gains)
     step = _is_step(case)
     if step:  # the same reference for everybody: the prefilter for all
         ov[f"controller.{entry.builtin}.prefilter_tau"] = PREFILTER_TAU
+    ov.update(circuit_overrides(entry, case, ov))
+    duration = _case_info(case)[0]
     if quick:
-        ov["sim.duration"] = 4.0
-        return ov, (None if step else 2.0)
-    return ov, (None if step else T_STEADY)
+        duration = min(duration, 4.0)
+        ov["sim.duration"] = duration
+    return ov, (None if step else 0.5 * duration)
+
+
+def case_variants(case: str, variants: Sequence[Variant] | None = None) -> list[Variant]:
+    """The robustness variants that have their keys in the case's circuit."""
+    keys = _case_info(case)[1]
+    return [v for v in (VARIANTS if variants is None else variants)
+            if v.key in keys and set(v.overrides) <= keys]
+
+
+def mc_dists(case: str) -> list[str]:
+    """The Monte Carlo of a case: :data:`MC_DISTS` on its circuit's keys and
+    :data:`MC_CIRCUIT_DISTS` of its circuit."""
+    from .bench_circuits import nominal_model
+
+    keys = _case_info(case)[1]
+    return ([d for d in MC_DISTS if d.split("=")[0] in keys]
+            + MC_CIRCUIT_DISTS.get(nominal_model(case).circuit, []))
+
+
+def not_applicable(name: str, case: str) -> str | None:
+    """Why bench controller ``name`` does not apply to ``case`` (one line), or None."""
+    from .bench_circuits import not_applicable as na
+
+    return na(_entry(name), case)
 
 
 # ---------------------------------------------------------------------------
@@ -209,9 +283,11 @@ def _jobs(cases, controllers, variants, mc_runs, quick):
     jobs = []
     for case in cases:
         for name in controllers:
+            if not_applicable(name, case):
+                continue  # reported as n/a with its reason
             e = _entry(name)
             base, t0 = _case_overrides(case, e, quick)
-            for v in variants:
+            for v in case_variants(case, variants):
                 ov = {**base, **v.overrides}
                 if v.sensing:
                     if e.position_only is None:
@@ -242,7 +318,7 @@ def _run_job(job, out: Path, executor, resume: bool, seed: int):
         df["variant"] = [v.labels[list(v.values).index(x)] if x in v.values else str(x)
                          for x in df[v.key]]
     else:
-        r = studies.montecarlo(case, e.builtin, runs=job[6], dists=MC_DISTS, seed=seed,
+        r = studies.montecarlo(case, e.builtin, runs=job[6], dists=mc_dists(case), seed=seed,
                                **res_kw)
         df = r.df.copy()
         df["variant"] = "Monte Carlo"
@@ -263,8 +339,8 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
         Output folder: ``league.json``, ``league.md``, ``league.html``,
         ``figures/*.png``, ``runs/`` (the resumable studies).
     quick : bool
-        A few seconds: two cases, 4 s runs, three variants, 4 Monte Carlo draws
-        (for tests); default the full set.
+        A few seconds: three cases (:data:`QUICK_CASES`), runs of at most 4 s,
+        three variants, 4 Monte Carlo draws (for tests); default the full set.
     cases, controllers : sequence of str, optional
         Subsets of :data:`CASES` and :data:`CONTROLLERS` (names).
     mc_runs : int, optional
@@ -293,7 +369,7 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a file: give a directory")
-    cases = list(cases or (["case1-step-100kg", "case3-sine"] if quick else CASES))
+    cases = list(cases or (QUICK_CASES if quick else CASES))
     for c in cases:
         if c not in CASES:
             raise ValueError(f"bench case {c!r}: not one of {', '.join(CASES)}")
@@ -324,10 +400,11 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
         finally:
             bar.close()
     runs = pd.concat(frames, ignore_index=True)
-    lg = league(runs, cases, names, quick=quick)
+    lg = league(runs, cases, names, quick=quick, variants=variants)
     lg["config"] = {"quick": quick, "cases": cases, "controllers": names,
                     "variants": [lab for v in variants for lab in v.labels],
-                    "mc_runs": n_mc, "mc_dists": MC_DISTS, "seed": seed,
+                    "mc_runs": n_mc, "mc_dists": MC_DISTS, "mc_circuit_dists": MC_CIRCUIT_DISTS,
+                    "seed": seed,
                     "prefilter_tau_steps": PREFILTER_TAU, "t_steady": T_STEADY,
                     "workers": nw, "tuning": TUNING}
     lg["controllers"] = {e.name: {"builtin": e.builtin, "label": e.label, "paper": e.paper,
@@ -351,30 +428,50 @@ def _f(x) -> float | None:
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
+def _energy(nom) -> float | None:
+    """Nominal hydraulic energy [J]: the pump's int q (p1 - p2) dt, or, on a circuit
+    without a pump, what its supply delivers (``energy_pump``: int Q_s p_s dt)."""
+    if not len(nom):
+        return None
+    e = _f(nom["hydraulic_energy"].iloc[0])
+    return e if e is not None else _f(nom["energy_pump"].iloc[0])
+
+
 def _steady(df, step: bool):
     """Steady error per row [m]: |final error| on step cases, max |e| in the window on sine."""
     return df["final_error"].abs() if step else df["max_abs_error"]
 
 
-def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False) -> dict:
+def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False,
+           variants: Sequence[Variant] | None = None) -> dict:
     """Rank the controllers per case from the bench's rows.
 
     Ranking: fewest failed runs first, then the 95th percentile of the steady
-    error over every robustness and Monte Carlo run, then nominal RMSE.
+    error over every robustness and Monte Carlo run, then nominal RMSE. A
+    controller that does not apply to the case's circuit (:func:`not_applicable`)
+    follows the ranked rows with ``rank`` None and its reason in ``na``.
 
     Returns
     -------
     dict
-        ``{"cases": {case: {"rows": [...ranked...]}}}``; each row holds
-        ``controller, rank, failures, runs, nominal_steady_error, nominal_rmse,
-        nominal_tv_u, nominal_energy, nominal_saturated, worst_variant,
-        worst_steady_error, mc_p50, mc_p95, p95_all, variants`` (SI).
+        ``{"cases": {case: {"rows": [...ranked..., ...n/a...]}}}``; each ranked
+        row holds ``controller, rank, failures, runs, nominal_steady_error,
+        nominal_rmse, nominal_tv_u, nominal_energy, nominal_saturated,
+        worst_variant, worst_steady_error, mc_p50, mc_p95, p95_all, variants``
+        (SI); each case its ``circuit``, ``nominal_model``, ``variants`` and
+        ``mc_dists``.
     """
+    from .bench_circuits import nominal_model
+
     out: dict = {"cases": {}}
     for case in cases:
         step = _is_step(case)
-        rows = []
+        rows, na_rows = [], []
         for n in names:
+            why = not_applicable(n, case)
+            if why:
+                na_rows.append({"controller": n, "rank": None, "na": why})
+                continue
             d = runs[(runs["case"] == case) & (runs["controller"] == n)]
             if d.empty:
                 continue
@@ -396,7 +493,7 @@ def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False
                 "nominal_steady_error": _f(_steady(nom, step).iloc[0]) if len(nom) else None,
                 "nominal_rmse": _f(nom["rmse"].iloc[0]) if len(nom) else None,
                 "nominal_tv_u": _f(nom["total_variation_u"].iloc[0]) if len(nom) else None,
-                "nominal_energy": _f(nom["hydraulic_energy"].iloc[0]) if len(nom) else None,
+                "nominal_energy": _energy(nom),
                 "nominal_saturated": _f(nom["saturated_fraction"].iloc[0]) if len(nom) else None,
                 "worst_variant": worst[1], "worst_steady_error": worst[0],
                 "det_rmse_max": _f(det["rmse"].max()) if len(det) else None,
@@ -411,9 +508,16 @@ def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False
                                  else math.inf, r["nominal_rmse"] or math.inf))
         for i, r in enumerate(rows, 1):
             r["rank"] = i
-        out["cases"][case] = {"step": step, "rows": rows,
-                              "steady_error": ("|e| at the last sample" if step else
-                                               f"max |e| for t >= {2.0 if quick else T_STEADY:g} s")}
+        nm = nominal_model(case)
+        t0 = _case_overrides(case, _entry(names[0]), quick)[1] if names else None
+        out["cases"][case] = {
+            "step": step, "rows": rows + na_rows, "circuit": nm.circuit,
+            "steady_error": "|e| at the last sample" if step else f"max |e| for t >= {t0:g} s",
+            "nominal_model": {"actuator": nm.actuator, "k_v": nm.k_v, "g_n": nm.g_n,
+                              "g_f": _f(nm.g_f), "sigma": nm.sigma, "u_max": nm.u_max,
+                              "how": nm.how},
+            "variants": [lab for v in case_variants(case, variants) for lab in v.labels],
+            "mc_dists": mc_dists(case)}
     return out
 
 

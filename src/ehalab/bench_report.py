@@ -47,7 +47,7 @@ COLUMNS = [
                                       if r["worst_variant"] else "–")),
     ("MC median / p95 [mm]", lambda r: f"{_mm(r['mc_p50'])} / {_mm(r['mc_p95'])}"),
     ("p95 all [mm]", lambda r: _mm(r["p95_all"])),
-    ("TV(u) [rad/s]", lambda r: _num(r["nominal_tv_u"], ".4g")),
+    ("TV(u) [u]", lambda r: _num(r["nominal_tv_u"], ".4g")),
     ("E_hyd [J]", lambda r: _num(r["nominal_energy"], ".3g")),
     ("saturated [%]", lambda r: _num(None if r["nominal_saturated"] is None
                                      else 100 * r["nominal_saturated"], ".2g")),
@@ -55,7 +55,23 @@ COLUMNS = [
 
 
 def _rows(case: dict) -> list[list[str]]:
-    return [[f(r) for _, f in COLUMNS] for r in case["rows"]]
+    """Table cells: a ranked row, or "n/a", the controller and its reason."""
+    return [[f(r) for _, f in COLUMNS] if r.get("rank") is not None else
+            ["n/a", f"`{r['controller']}`", r["na"]] + ["–"] * (len(COLUMNS) - 3)
+            for r in case["rows"]]
+
+
+def _case_text(c: dict) -> str:
+    """One line per case: its circuit, its nominal model and its steady error."""
+    nm = c.get("nominal_model") or {}
+    unit = "rad/s" if nm.get("actuator") == "pump" else "unit spool"
+    what = ("u = pump speed command [rad/s]" if nm.get("actuator") == "pump" else
+            "u = normalised spool command; E_hyd = the supply's energy")
+    txt = f"Circuit `{c.get('circuit', '')}`"
+    if nm:
+        txt += (f" ({nm['actuator']}-controlled; nominal model k_v = {nm['k_v']:.4g} m/s per "
+                f"{unit}, g_n = {nm['g_n']:.4g} m/s^3 per {unit}: {nm['how']})")
+    return txt + f". {what}. Steady error: {c['steady_error']}."
 
 
 def _margin_rows(lg: dict) -> list[list[str]]:
@@ -94,11 +110,11 @@ def league_markdown(lg: dict) -> str:
              "max |e| over the steady window on sine cases, |e| at the last sample on step "
              "cases; the other metrics over the same window.", ""]
     for case, c in lg["cases"].items():
-        lines += [f"## {case}", "", f"Steady error: {c['steady_error']}.", "",
+        lines += [f"## {case}", "", _case_text(c), "",
                   "| " + " | ".join(h for h, _ in COLUMNS) + " |",
                   "|" + "---|" * len(COLUMNS)]
         lines += ["| " + " | ".join(r) + " |" for r in _rows(c)]
-        bad = [r for r in c["rows"] if r["failed_variants"]]
+        bad = [r for r in c["rows"] if r.get("failed_variants")]
         if bad:
             lines += ["", "Failed variants: " + "; ".join(
                 f"`{r['controller']}`: {', '.join(r['failed_variants'])}" for r in bad) + "."]
@@ -123,7 +139,7 @@ def _plot_case(case: str, c: dict, path: Path) -> Path:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    rows = c["rows"]
+    rows = [r for r in c["rows"] if r.get("rank") is not None]
     names = [r["controller"] for r in rows]
     x = np.arange(len(rows))
     fig, ax = plt.subplots(figsize=(9, 4.2))
@@ -159,7 +175,7 @@ def write(out: Path, lg: dict, runs) -> dict:
     out = Path(out)
     figs = {}
     for case, c in lg["cases"].items():
-        if c["rows"]:
+        if any(r.get("rank") is not None for r in c["rows"]):
             figs[case] = _plot_case(case, c, out / "figures" / f"league-{case}.png")
     bode = None
     if lg.get("margins", {}).get("rows"):
@@ -172,7 +188,7 @@ def write(out: Path, lg: dict, runs) -> dict:
              "figures": [str(p) for p in figs.values()] + ([str(bode)] if bode else [])}
     cols = [c for c in ["case", "controller", "variant", "kind", "run", "status", "error",
                         "rmse", "max_abs_error", "final_error", "total_variation_u",
-                        "hydraulic_energy", "saturated_fraction", "max_pressure"]
+                        "hydraulic_energy", "energy_pump", "saturated_fraction", "max_pressure"]
             if c in runs.columns]
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "runs.csv", runs[cols].to_csv(index=False))
@@ -187,7 +203,7 @@ def write(out: Path, lg: dict, runs) -> dict:
     parts += [f"<p>{escape(p)}</p>" for p in intro.strip().split("\n\n")]
     head = [h for h, _ in COLUMNS]
     for case, c in lg["cases"].items():
-        parts.append(f"<h2>{escape(case)}</h2><p>Steady error: {escape(c['steady_error'])}.</p>")
+        parts.append(f"<h2>{escape(case)}</h2><p>{escape(_case_text(c).replace('`', ''))}</p>")
         parts.append(_table_html(head, _rows(c)))
         if case in figs:
             parts.append(f"<img alt='{escape(case)}' src='{_img(figs[case])}'>")
