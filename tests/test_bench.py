@@ -61,7 +61,7 @@ def test_position_only_is_not_applicable_to_arc(quick):
     arc = df[(df.controller == "arc")]
     assert "position only, 5 um noise, 1 um quantum" not in set(arc.variant)
     po = df[(df.controller == "adrc") & df.variant.str.startswith("position only")]
-    assert len(po) == 2 and (po.status == "ok").all()
+    assert len(po) == len(bench.QUICK_CASES) and (po.status == "ok").all()
 
 
 def test_same_reference_for_every_controller_on_steps():

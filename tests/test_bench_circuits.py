@@ -85,7 +85,7 @@ def test_double_rod_input_gain_is_the_linearised_plant():
     case = "eha-double-rod-sine"
     ss = ehalab.linearize(case)
     a, b, c = (np.asarray(m) for m in (ss.A, ss.B, ss.C))
-    g = float((c[0] @ a @ a @ b[:, 0]))
+    g = float(c[0] @ a @ a @ b[:, 0])
     nm = bench_circuits.nominal_model(case)
     assert g == pytest.approx(nm.g_n, rel=0.02)
     assert nm.g_f == pytest.approx(nm.g_n * load_scenario(case)["plant.load.mass"])

@@ -180,9 +180,9 @@ def _valve(sc) -> tuple[float, float, float, float, str]:
     k_v = k * math.sqrt(max(ps - p1, 0.0)) / ap
     g = beta * k / m * (ap * math.sqrt(max(ps - p1, 0.0)) / v1
                         + ar * math.sqrt(max(p2 - pt, 0.0)) / v2)
-    how = ("4/3 valve, extending at the null-point pressures (p1 = %.3g bar, p2 = %.3g bar): "
-           "k_v = k sqrt(p_s - p1) / A_p, g = beta k / m (A_p sqrt(p_s - p1) / V1 + "
-           "A_r sqrt(p2 - p_t) / V2), at mid-stroke" % (p1 / 1e5, p2 / 1e5))
+    how = (f"4/3 valve, extending at the null-point pressures (p1 = {p1 / 1e5:.3g} bar, "
+           f"p2 = {p2 / 1e5:.3g} bar): k_v = k sqrt(p_s - p1) / A_p, g = beta k / m "
+           "(A_p sqrt(p_s - p1) / V1 + A_r sqrt(p2 - p_t) / V2), at mid-stroke")
     return k_v, g, ap, ar, how
 
 

@@ -188,7 +188,8 @@ def write(out: Path, lg: dict, runs) -> dict:
              "figures": [str(p) for p in figs.values()] + ([str(bode)] if bode else [])}
     cols = [c for c in ["case", "controller", "variant", "kind", "run", "status", "error",
                         "rmse", "max_abs_error", "final_error", "total_variation_u",
-                        "hydraulic_energy", "energy_pump", "saturated_fraction", "max_pressure"]
+                        "hydraulic_energy", "energy_pump", "saturated_fraction", "max_pressure",
+                        "solver_steps"]
             if c in runs.columns]
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "runs.csv", runs[cols].to_csv(index=False))
