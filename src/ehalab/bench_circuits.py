@@ -53,8 +53,8 @@ MODELS: dict[str, tuple[tuple[str, ...], str]] = {
     # the square-root pressure dependence is part of f and of the g mismatch
     "third-order": (("pump", "valve"), ""),
     # ARC: F_h' = g_F (u - v/k_v), the pump's flow matched to the chamber's
-    "pump-force": (("pump",), "its force model F_h' = g_F (u - v/k_v) is a pump's flow; the "
-                   "valve's Q = k s sqrt(dp) (load- and direction-dependent gain) is not in it"),
+    "pump-force": (("pump",), "F_h' = g_F (u - v/k_v) is a pump's flow; the valve's "
+                   "Q = k s sqrt(dp) (load- and direction-dependent gain) is not in it"),
 }
 
 #: controller keys that are nominal-model quantities, set from the circuit (Nominal's fields)
