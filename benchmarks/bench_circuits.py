@@ -10,9 +10,10 @@ with issue 10's solver, the last commit before the circuits merge. Build it from
     cmake --build /tmp/fused957/build
     python benchmarks/bench_circuits.py --fused /tmp/fused957 [--callgrind]
 
-Each round times ``eha_sim_run`` (the whole C loop, no Python per sample) of
-every job in one subprocess per implementation (each through its own Python
-front), alternating, best of ``--repeat`` runs each; the ratio components /
+Each round times ``eha_sim_run`` (the whole C loop, no Python per sample; CPU
+time of the process, which load inflates far less than wall time) of every job
+in one subprocess per implementation (each through its own Python front),
+alternating, best of ``--repeat`` runs each; the ratio components /
 fused is printed per job and round, with both implementations' step, rejected
 step, rhs and Jacobian counts (the same work within a few % is what makes the
 ratio like for like). ``--callgrind`` also counts instructions (valgrind
@@ -60,9 +61,9 @@ for case, ctl in jobs:
         pl, b = Plant(sc), Builtin(ctl, sc)
         ncol = len(getattr(pl, "columns", None) or getattr(_core, "OUT_NAMES", []))
         buf, done = np.zeros((pl.n_samples, ncol)), C.c_long()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         rc = _core.lib.eha_sim_run(pl.sim, b.buffer, pl.n_samples, _core.dptr(buf), C.byref(done))
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
         assert rc == 0 and done.value == pl.n_samples, (case, ctl, rc)
     st = (C.c_long * 5)()
     _core.lib.eha_sim_stats(pl.sim, st)
