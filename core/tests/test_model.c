@@ -115,6 +115,42 @@ static void test_equilibrium(void)
     CHECKF(eha_model_check(&m, y) == EHA_ERR_STATE, "and refused by the range check");
 }
 
+/* the analytic Jacobian at the loaded static balance against the hand
+ * calculation of eqs. (1)-(2): dx/dt = v, m dv/dt = A_p p1 - A_r p2 - c v - F,
+ * dp_i/dt = beta / V_i (... -/+ A v) */
+static void test_jacobian(void)
+{
+    double p[EHA_MAXPARAM], y[EHA_MAXSTATE], jac[EHA_MAXSTATE * 6], in[2] = {0.0, 1000.0};
+    eha_model m = *M;
+    double ap = 0.25 * M_PI * 0.02 * 0.02, ar = ap - 0.25 * M_PI * 0.01 * 0.01, mass, c, beta, v1, v2;
+    int nd = M->n_dyn, n = -1;
+    defaults(p);
+    p[P(M, "initial.position")] = 0.05;
+    p[P(M, "pocv.pilot_ratio")] = 0.0;
+    CHECK(eha_model_set_params(&m, p, M->n_param, NULL) == EHA_OK);
+    mass = p[P(M, "load.mass")];
+    c = p[P(M, "cylinder.viscous_damping")];
+    beta = p[P(M, "fluid.bulk_modulus")];
+    v1 = p[P(M, "cylinder.dead_volume_cap")] + ap * 0.05;
+    v2 = p[P(M, "cylinder.dead_volume_rod")] + ar * 0.05;
+    eha_model_initial_state(&m, 0.0, in, y);
+    CHECK(eha_model_jacobian(&m, 0.0, y, in, NULL, jac, nd, &n) == EHA_OK);
+    CHECKF(n == 1, "analytic: one evaluation (%d)", n);
+    CHECK(jac[0 * nd + 1] == 1.0);
+    CHECKF(fabs(jac[1 * nd + 1] + c / mass) < 1e-12 * c / mass, "dv'/dv = -c/m (%g)", jac[1 * nd + 1]);
+    CHECKF(fabs(jac[1 * nd + 2] - ap / mass) < 1e-12 * ap / mass, "dv'/dp1 = A_p/m (%g)", jac[1 * nd + 2]);
+    CHECKF(fabs(jac[1 * nd + 3] + ar / mass) < 1e-12 * ar / mass, "dv'/dp2 = -A_r/m (%g)", jac[1 * nd + 3]);
+    CHECKF(fabs(jac[2 * nd + 1] + beta * ap / v1) < 1e-9 * beta * ap / v1, "dp1'/dv = -beta A_p/V1 (%g)",
+           jac[2 * nd + 1]);
+    CHECKF(fabs(jac[3 * nd + 1] - beta * ar / v2) < 1e-9 * beta * ar / v2, "dp2'/dv = beta A_r/V2 (%g)",
+           jac[3 * nd + 1]);
+    CHECKF(jac[0 * nd + 4] == 0.0 && jac[M->n_dyn * nd] == 0.0, "inactive columns and quadrature rows are 0");
+    CHECK(eha_model_jacobian(&m, 0.0, y, in, NULL, jac, 3, &n) == EHA_ERR_USAGE);
+    CHECK(eha_model_jacobian(&m, 0.0, NULL, in, NULL, jac, nd, &n) == EHA_ERR_NULL);
+    y[0] = 0.1 + 50e-6 / ar + 1e-3; /* no rod-side volume left */
+    CHECK(eha_model_jacobian(&m, 0.0, y, in, NULL, jac, nd, &n) == EHA_ERR_STATE);
+}
+
 static void test_signals(void)
 {
     eha_signal s;
@@ -210,6 +246,7 @@ int main(void)
     test_validation();
     test_netlist_errors();
     test_equilibrium();
+    test_jacobian();
     test_signals();
     test_solvers_land_exactly();
     test_runner_reports_failure();
