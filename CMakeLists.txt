@@ -55,7 +55,7 @@ if(EHA_TESTS)
   endforeach()
   # the controllers alone in single precision, as on a small target
   set(EHA_CTRL_ONLY core/src/eha_ctrl.c core/src/eha_ctrl_smc.c core/src/eha_ctrl_adrc.c
-      core/src/eha_ctrl_arc.c core/src/eha_ctrl_vffpi.c core/src/eha_status.c)
+      core/src/eha_ctrl_arc.c core/src/eha_ctrl_vffpi.c core/src/eha_ctrl_mpc.c core/src/eha_status.c)
   add_executable(test_ctrl_smc_float core/tests/test_ctrl_smc.c ${EHA_CTRL_ONLY})
   target_compile_definitions(test_ctrl_smc_float PRIVATE EHA_REAL_FLOAT)
   target_include_directories(test_ctrl_smc_float PRIVATE core/include)

@@ -14,6 +14,7 @@ set(EHA_CORE_SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/src/eha_ctrl_adrc.c
     ${CMAKE_CURRENT_SOURCE_DIR}/src/eha_ctrl_arc.c
     ${CMAKE_CURRENT_SOURCE_DIR}/src/eha_ctrl_vffpi.c
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/eha_ctrl_mpc.c
     ${CMAKE_CURRENT_SOURCE_DIR}/src/eha_sim.c
     ${CMAKE_CURRENT_SOURCE_DIR}/src/eha_batch.c
     PARENT_SCOPE)

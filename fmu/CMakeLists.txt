@@ -10,7 +10,7 @@
 
 set(EHA_FMU_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(EHA_FMU_BIN_DIR ${CMAKE_BINARY_DIR}/fmu_bin)
-set(EHA_FMU_MODELS plant pid smc asmc afsmc adrc arc vffpi)
+set(EHA_FMU_MODELS plant pid smc asmc afsmc adrc arc vffpi mpc)
 
 set(EHA_FMU_HEADERS
     ${EHA_FMU_DIR}/include/fmi2_api.h
@@ -62,6 +62,7 @@ if(SKBUILD)
           ${EHA_FMU_DIR}/src/ctrl_pid.c ${EHA_FMU_DIR}/src/ctrl_smc.c
           ${EHA_FMU_DIR}/src/ctrl_asmc.c ${EHA_FMU_DIR}/src/ctrl_afsmc.c
           ${EHA_FMU_DIR}/src/ctrl_adrc.c ${EHA_FMU_DIR}/src/ctrl_arc.c ${EHA_FMU_DIR}/src/ctrl_vffpi.c
+          ${EHA_FMU_DIR}/src/ctrl_mpc.c
           DESTINATION ehalab/fmu_src)
 endif()
 

@@ -181,7 +181,7 @@ def test_embedded_build_matches_package_bitwise(tmp_path):
                         f"BUILD={build}", "run"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     lines = [ln.split() for ln in p.stdout.splitlines() if ln.strip()]
-    names = ("pid", "asmc", "afsmc", "adrc", "arc", "vffpi")
+    names = ("pid", "asmc", "afsmc", "adrc", "arc", "vffpi", "mpc")
     assert len(lines) == 400 * len(names)
     for name in names:
         ctrl = Builtin(name, dt=0.01)

@@ -12,7 +12,7 @@ static const eha_param_desc ol_table[] = {EHA_OPENLOOP_PARAMS(EHA_X_DESC)};
 #undef EHA_X_DESC
 
 static const char *const names[EHA_CTRL_NTYPES] = {"openloop", "pid", "smc", "asmc", "afsmc",
-                                                   "adrc", "arc", "vffpi"};
+                                                   "adrc", "arc", "vffpi", "mpc"};
 
 const char *eha_ctrl_name(int type)
 {
@@ -32,6 +32,7 @@ int eha_ctrl_params(int type, const eha_param_desc **table, int *n)
     case EHA_CTRL_ADRC: return eha_adrc_params(table, n);
     case EHA_CTRL_ARC: return eha_arc_params(table, n);
     case EHA_CTRL_VFFPI: return eha_vffpi_params(table, n);
+    case EHA_CTRL_MPC: return eha_mpc_params(table, n);
     default: return EHA_ERR_PARAM;
     }
 }
@@ -47,6 +48,7 @@ int eha_ctrl_reset(eha_ctrl *c)
     case EHA_CTRL_ADRC: return eha_adrc_reset(c);
     case EHA_CTRL_ARC: return eha_arc_reset(c);
     case EHA_CTRL_VFFPI: return eha_vffpi_reset(c);
+    case EHA_CTRL_MPC: return eha_mpc_reset(c);
     default: return eha_smc_reset(c);
     }
 }
@@ -77,6 +79,10 @@ int eha_ctrl_init(eha_ctrl *c, int type, const double *params, int n, double dt,
         rc = eha_arc_check(c, bad);
         if (rc != EHA_OK) return rc;
     }
+    if (type == EHA_CTRL_MPC) {
+        rc = eha_mpc_check(c, bad);
+        if (rc != EHA_OK) return rc;
+    }
     c->initialised = 1;
     return eha_ctrl_reset(c);
 }
@@ -91,6 +97,7 @@ int eha_ctrl_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
     case EHA_CTRL_ADRC: return eha_adrc_step(c, m, u);
     case EHA_CTRL_ARC: return eha_arc_step(c, m, u);
     case EHA_CTRL_VFFPI: return eha_vffpi_step(c, m, u);
+    case EHA_CTRL_MPC: return eha_mpc_step(c, m, u);
     default: return eha_smc_step(c, m, u);
     }
 }

@@ -21,7 +21,8 @@ LDLIBS   := -lm
 MAKEFLAGS += --no-print-directory
 
 SRCS := $(CORE)/src/eha_ctrl.c $(CORE)/src/eha_ctrl_smc.c $(CORE)/src/eha_ctrl_adrc.c \
-        $(CORE)/src/eha_ctrl_arc.c $(CORE)/src/eha_ctrl_vffpi.c $(CORE)/src/eha_status.c main.c
+        $(CORE)/src/eha_ctrl_arc.c $(CORE)/src/eha_ctrl_vffpi.c $(CORE)/src/eha_ctrl_mpc.c \
+        $(CORE)/src/eha_status.c main.c
 HDRS := $(wildcard $(CORE)/include/eha/eha_ctrl.h $(CORE)/include/eha/eha_status.h)
 
 .PHONY: all float run run-float clean

@@ -93,6 +93,7 @@ TUNED: dict[str, dict[str, float]] = {
     "adrc": {},    # omega_c 15.3, omega_o 18.3: the C defaults
     "arc": {},     # k1 48.1, k2 4350, k3 24.9: the C defaults
     "vffpi": {},   # kp 505, ki 18300: the C defaults
+    "mpc": {},     # the C defaults
 }
 
 CONTROLLERS: list[Entry] = [
@@ -105,6 +106,8 @@ CONTROLLERS: list[Entry] = [
     Entry("adrc", "adrc", "linear ADRC, first-order ESO", _k("adrc", **TUNED["adrc"])),
     Entry("arc", "arc", "backstepping adaptive robust control (Yao), pressure feedback",
           _k("arc", **TUNED["arc"]), position_only=None),
+    Entry("mpc", "mpc", "linear MPC, condensed QP by FISTA, pressure feedback",
+          _k("mpc", **TUNED["mpc"]), position_only=None),
     Entry("asmc-paper", "asmc", "the paper's ASMC (sign law, eta = 1.5 rad/s)",
           position_only=_k("asmc", sensing=1.0), paper=True),
     Entry("asmc-bl", "asmc", "ASMC with a boundary layer",
@@ -167,6 +170,7 @@ TUNING = {
     "params": {
         "pid": ["kp=50:5000:log", "ki=1:20000:log", "kd=0:20"],
         "vffpi": ["kp=50:5000:log", "ki=1:20000:log"],
+        "mpc": ["w_du=1e-4:10:log", "observer_bandwidth=5:300:log"],
         "adrc": ["omega_c=1:50:log", "omega_o=5:300:log"],
         "arc": ["k1=2:50:log", "k2=100:5000:log", "k3=2:50:log"],
         "asmc-bl": ["lambda=2:30:log", "eta=0.05:10:log", "psi=0.01:10:log"],

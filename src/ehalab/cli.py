@@ -136,7 +136,7 @@ def _add_run(sub) -> None:
     p = sub.add_parser("run", help="run one scenario and write its time series")
     p.add_argument("scenario", help="bundled scenario name or TOML path")
     p.add_argument("--controller", "-c", default=None,
-                   help="built-in name (openloop, pid, smc, asmc, afsmc, adrc, arc, vffpi) or "
+                   help="built-in name (openloop, pid, smc, asmc, afsmc, adrc, arc, vffpi, mpc) or "
                         "path/file.py:Class")
     p.add_argument("--set", "-s", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario key, units accepted (plant.load.mass=130kg)")

@@ -147,6 +147,10 @@ _CROSS_CHECKS = {
     "mf_b2": "must exceed mf_b1 and be below 1",
     "r_max": "must not be below r_min",
     "r0": "must lie in [r_min, r_max]",
+    "horizon": "must be an integer",
+    "max_iter": "must be an integer",
+    "preview": "must be an integer (0 to 3)",
+    "annulus_area": "must not exceed piston_area",
 }
 
 

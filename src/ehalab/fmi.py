@@ -47,7 +47,7 @@ __all__ = ["export_plant", "export_controller", "simulate_fmu_plant", "plant_var
            "PLANT_SIGNALS", "add_cli"]
 
 #: controllers that can be exported as an FMU
-CONTROLLER_MODELS = ("pid", "smc", "asmc", "afsmc", "adrc", "arc", "vffpi")
+CONTROLLER_MODELS = ("pid", "smc", "asmc", "afsmc", "adrc", "arc", "vffpi", "mpc")
 
 VR_TIME, VR_INPUT0, VR_OUTPUT0, VR_PARAM0, VR_EXTRA0 = 0, 1, 20, 100, 1000
 

@@ -52,6 +52,7 @@ typedef enum eha_ctrl_type {
     EHA_CTRL_ADRC = 5,     /* eha_ctrl_adrc.c: linear ADRC, first-order ESO model */
     EHA_CTRL_ARC = 6,      /* eha_ctrl_arc.c: backstepping adaptive robust control (Yao) */
     EHA_CTRL_VFFPI = 7,    /* eha_ctrl_vffpi.c: velocity feed-forward + PI */
+    EHA_CTRL_MPC = 8,      /* eha_ctrl_mpc.c: linear MPC, condensed QP solved by FISTA */
     EHA_CTRL_NTYPES
 } eha_ctrl_type;
 
@@ -62,7 +63,13 @@ typedef struct eha_param_desc {
 } eha_param_desc;
 
 #define EHA_CTRL_MAXPARAM 48
-#define EHA_CTRL_MAXSTATE 96
+/* compile-time maximum MPC horizon: the MPC keeps its condensed Hessian
+ * (N x N) and prediction matrices in the state array. A target without the
+ * MPC may build with -DEHA_MPC_NMAX=1 to shrink every eha_ctrl. */
+#ifndef EHA_MPC_NMAX
+#define EHA_MPC_NMAX 40
+#endif
+#define EHA_CTRL_MAXSTATE (96 + EHA_MPC_NMAX * (EHA_MPC_NMAX + 10))
 
 typedef struct eha_ctrl {
     int type;
@@ -76,7 +83,7 @@ typedef struct eha_ctrl {
 /* Parameter table of a controller type (key order = index in p). */
 int eha_ctrl_params(int type, const eha_param_desc **table, int *n);
 /* Name of a controller type ("openloop", "pid", "smc", "asmc", "afsmc", "adrc", "arc",
- * "vffpi"); "" outside [0, EHA_CTRL_NTYPES). */
+ * "vffpi", "mpc"); "" outside [0, EHA_CTRL_NTYPES). */
 const char *eha_ctrl_name(int type);
 /* Validate params (n values in table order) and reset. *bad gets the index
  * of an offending parameter on EHA_ERR_PARAM. dt = sample time [s]. */
@@ -147,6 +154,25 @@ int eha_arc_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
 int eha_vffpi_params(const eha_param_desc **table, int *n);
 int eha_vffpi_reset(eha_ctrl *c);
 int eha_vffpi_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
+int eha_mpc_params(const eha_param_desc **table, int *n);
+int eha_mpc_check(const eha_ctrl *c, int *bad);
+int eha_mpc_reset(eha_ctrl *c);
+int eha_mpc_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
+/* MPC building blocks, exposed for tests (eha_ctrl_mpc.c, docs/controllers.md
+ * section 18b). p: the parameter vector in table order (double). */
+/* continuous prediction model [A B], states x, v, F, d_F, d_q */
+void eha_mpc_model(const double *p, double ab[5][6]);
+/* [Ad Bd] = top rows of expm([A B; 0 0] h) (scaling and squaring, Taylor) */
+void eha_mpc_discretise(double ab[5][6], double h, double e[5][6]);
+/* 1 / (1.02 lambda_max(H)) of a symmetric n x n H (row major), capped by Gershgorin */
+eha_real eha_mpc_inv_lipschitz(const eha_real *h, int n);
+/* FISTA on min 1/2 x'Hx + f'x, |x_i| <= umax; x = warm start in, solution out;
+ * returns the iterations used (<= maxit) */
+int eha_mpc_fista(const eha_real *h, const eha_real *f, int n, eha_real invl, eha_real umax,
+                  int maxit, eha_real tol, eha_real *x);
+/* the QP data an initialised MPC built: H (n x n), F_z (n x 5), F_r (n x 4), 1/L */
+int eha_mpc_qp(const eha_ctrl *c, const eha_real **h, const eha_real **fz, const eha_real **fr,
+               eha_real *inv_l, int *n);
 
 #ifdef __cplusplus
 }
