@@ -30,8 +30,8 @@
 
 #define ADRC_PARAMS(X) \
     X(B0, "b0", "m/s/(rad/s)", EHA_KV_DEFAULT, 1e-12, 1e6, "input gain of the ESO model x' = b0 u + f (default: k_v of the paper plant)") \
-    X(WC, "omega_c", "rad/s", 15.3, 0.0, 1e6, "controller bandwidth: e' = -omega_c e (default: tuned, docs/controllers.md section 18)") \
-    X(WO, "omega_o", "rad/s", 18.3, 1e-6, 1e6, "observer bandwidth: both ESO error poles at z = exp(-omega_o dt) (default: tuned)") \
+    X(WC, "omega_c", "rad/s", 9.85, 0.0, 1e6, "controller bandwidth: e' = -omega_c e (default: tuned, docs/controllers.md section 18)") \
+    X(WO, "omega_o", "rad/s", 26.7, 1e-6, 1e6, "observer bandwidth: both ESO error poles at z = exp(-omega_o dt) (default: tuned)") \
     X(PREFILTER, "prefilter_tau", "s", 0.0, 0.0, 1e4, "reference prefilter 1/(tau s + 1)^3; 0 = off (the reference's own derivative)") \
     X(UMAX, "u_max", "rad/s", 104.71975511965977, 1e-9, 1e9, "output saturation (servo speed limit)")
 

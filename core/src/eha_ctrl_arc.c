@@ -36,9 +36,9 @@
 #define EHA_GF_DEFAULT 26024.24295251446   /* m g_n: 100 kg * 260.24 */
 
 #define ARC_PARAMS(X) \
-    X(K1, "k1", "1/s", 48.1, 1e-6, 1e6, "position-error pole: alpha1 = r' - k1 (x - r) (default: tuned, docs/controllers.md section 18)") \
-    X(K2, "k2", "N*s/m", 4350.0, 0.0, 1e9, "velocity-error (force) gain (default: tuned)") \
-    X(K3, "k3", "1/s", 24.9, 0.0, 1e6, "force-error pole: z3' = -k3 z3 - k2 k3 z2 (default: tuned)") \
+    X(K1, "k1", "1/s", 46.2, 1e-6, 1e6, "position-error pole: alpha1 = r' - k1 (x - r) (default: tuned, docs/controllers.md section 18)") \
+    X(K2, "k2", "N*s/m", 4690.0, 0.0, 1e9, "velocity-error (force) gain (default: tuned)") \
+    X(K3, "k3", "1/s", 45.4, 0.0, 1e6, "force-error pole: z3' = -k3 z3 - k2 k3 z2 (default: tuned)") \
     X(KV, "k_v", "m/s/(rad/s)", EHA_KV_DEFAULT, 1e-12, 1e6, "velocity gain eta_v D / (2 pi A_p) (default: paper plant)") \
     X(GF, "g_f", "N/s/(rad/s)", EHA_GF_DEFAULT, 1e-9, 1e15, "force-rate gain beta eta_v D A_p / (2 pi V1) (default: paper plant at x = 50 mm, cap side)") \
     X(AP, "piston_area", "m**2", 3.141592653589793e-4, 1e-12, 1e3, "cap-side area A_p (F_h = A_p p1 - A_r p2)") \

@@ -22,8 +22,8 @@
 #define EHA_KV_DEFAULT 0.011549296585513720 /* 0.95 * 24e-6 / (2 pi) / (pi/4 0.02^2) */
 
 #define VFFPI_PARAMS(X) \
-    X(KP, "kp", "rad/s/m", 505.0, 0.0, 1e9, "proportional gain on e = x_ref - x (default: tuned, docs/controllers.md section 18)") \
-    X(KI, "ki", "rad/s/(m*s)", 18300.0, 0.0, 1e12, "integral gain (default: tuned)") \
+    X(KP, "kp", "rad/s/m", 453.0, 0.0, 1e9, "proportional gain on e = x_ref - x (default: tuned, docs/controllers.md section 18)") \
+    X(KI, "ki", "rad/s/(m*s)", 18600.0, 0.0, 1e12, "integral gain (default: tuned)") \
     X(KV, "k_v", "m/s/(rad/s)", EHA_KV_DEFAULT, 1e-12, 1e6, "velocity gain of the pump-cylinder, eta_v D / (2 pi A_p) (default: paper plant, extension)") \
     X(KFF, "feedforward", "", 1.0, 0.0, 10.0, "weight of the velocity feed-forward r' / k_v (1 = full, 0 = plain PI)") \
     X(AW, "anti_windup", "", 1.0, 0.0, 1.0, "1: conditional integration (freeze while saturated and the error drives further)") \

@@ -95,12 +95,12 @@ def _k(builtin: str, **kw) -> dict:
 #: the tuned gains, from :func:`tune_gains` (``ehalab bench --tune-gains``), budget and
 #: objective in :data:`TUNING`; the values are also the C defaults of adrc, arc, vffpi
 TUNED: dict[str, dict[str, float]] = {
-    "pid": {"kp": 1000.0, "ki": 19060.0, "kd": 6.13},
-    "asmc-bl": {"lambda": 25.8, "eta": 0.794, "psi": 0.175},
+    "pid": {"kp": 709.0, "ki": 19400.0, "kd": 5.58},
+    "asmc-bl": {"lambda": 29.7, "eta": 0.767, "psi": 0.542},
     "afsmc-ff": {"lambda": 27.2, "q_a": 3.42e-4},
-    "adrc": {},    # omega_c 15.3, omega_o 18.3: the C defaults
-    "arc": {},     # k1 48.1, k2 4350, k3 24.9: the C defaults
-    "vffpi": {},   # kp 505, ki 18300: the C defaults
+    "adrc": {},    # omega_c 9.85, omega_o 26.7: the C defaults
+    "arc": {},     # k1 46.2, k2 4690, k3 45.4: the C defaults
+    "vffpi": {},   # kp 453, ki 18600: the C defaults
     "mpc": {},     # the C defaults
 }
 
