@@ -2,7 +2,7 @@
 scipy, against real time, against Hopsan, and against another build of the core
 (e.g. the main branch's), every ratio measured in this one run.
 
-    python3 benchmarks/bench_simulate.py [--baseline-lib PATH/libehacore.so] [--repeat 7]
+    python3 benchmarks/bench_simulate.py [--baseline DIR] [--repeat 7]
 
 - case3-sine 20 s with PID and AFSMC (10 ms samples, default ``extrapolation``
   solver, rtol 1e-6) against the same closed loop with the same equations as a
@@ -13,9 +13,14 @@ scipy, against real time, against Hopsan, and against another build of the core
   HopsanCLI 2.24 ran in 307 ms (2 million fixed 1e-5 s steps at 154 ns, issue
   10; Hopsan is not installed here, so that figure is quoted): goal <= 7.5 ms,
   i.e. >= 40x Hopsan.
-- with --baseline-lib: case3-sine and case4-afsmc-vs-asmc with PID, ASMC and
-  AFSMC, this core against the other, each timed as the best of --repeat runs,
-  the two interleaved in child processes (goal >= 3x on these cases).
+- with --baseline DIR: case3-sine and case4-afsmc-vs-asmc with PID, ASMC and
+  AFSMC, this core against another source tree's, run through that tree's own
+  Python front (DIR/src) and core (DIR/build/libehacore.so), e.g. commit 3a9c5df
+  that issue 10 measured (``git archive 3a9c5df | tar -x -C DIR``, then CMake
+  Release, Ninja, into DIR/build): each timed as the best of --repeat runs, the
+  two interleaved in child processes, three rounds (goal >= 3x on these cases),
+  with each run's step, rejection and rhs counts and its max |dx| and max |dp|
+  against the converged reference (dopri5, rtol 1e-10; ehalab.accuracy).
 
 Times are the CPU time of one simulate() call (best of the repeats; one core,
 single-threaded), which a loaded machine inflates far less than wall time; the
@@ -56,17 +61,20 @@ for s, c in cases:
         t0 = time.process_time()
         r = ehalab.simulate(sc, c)
         best = min(best, time.process_time() - t0)
-    out[f"{s}|{c}"] = [best, r.stats["steps"], r.stats["rejected"], r.stats["rhs_evals"]]
+    out[f"{s}|{c}"] = [best, r.stats["steps"], r.stats["rejected"], r.stats["rhs_evals"],
+                       [list(map(float, r[k])) for k in ("x", "p1", "p2")]]
 print(json.dumps(out))
 """
 
 
-def timed(cases, repeat: int, lib: str | None = None) -> dict[str, list]:
-    """Best-of-``repeat`` wall time of simulate() per case, in a child process
-    running the core ``lib`` (default: the one this process would load)."""
+def timed(cases, repeat: int, tree: Path | None = None) -> dict[str, list]:
+    """Best-of-``repeat`` CPU time of simulate() per case, its counts and its
+    x, p1, p2, in a child process running this checkout's front and core, or
+    those of the source tree ``tree`` (its src/ and build/libehacore.so)."""
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")  # CPU time: one thread
-    if lib:
-        env["EHALAB_CORE_LIB"] = lib
+    if tree:
+        env["EHALAB_CORE_LIB"] = str(tree / "build" / "libehacore.so")
+        env["PYTHONPATH"] = str(tree / "src")
     out = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(cases), str(repeat)],
                          env=env, check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
@@ -85,9 +93,42 @@ def scipy_run(scenario: str, controller: str) -> tuple[float, np.ndarray]:
     return time.process_time() - t0, out["x"]
 
 
+def _off(run: list, ref) -> tuple[float, float]:
+    """max |dx| [um] and max |dp| [bar] of a run's x, p1, p2 against the
+    reference over its compared span (ehalab.accuracy)."""
+    n = max(ref.horizon, 1)
+    x, p1, p2 = (np.asarray(v)[:n] for v in run)
+    dp = max(np.max(np.abs(p1 - ref.p1[:n])), np.max(np.abs(p2 - ref.p2[:n])))
+    return float(np.max(np.abs(x - ref.x[:n]))) * 1e6, float(dp) / 1e5
+
+
+def compare_trees(tree: Path, repeat: int) -> None:
+    """The six hard runs, this checkout against ``tree``, interleaved, best of
+    all rounds, with counts and accuracy against the converged reference."""
+    from ehalab import accuracy as A
+
+    new, old = {}, {}
+    for _ in range(3):  # interleaved, best of all
+        for store, t in ((new, None), (old, tree)):
+            for k, v in timed(HARD, repeat, t).items():
+                store[k] = v if k not in store or v[0] < store[k][0] else store[k]
+    print(f"this checkout against {tree} (its own front and core; best of {3 * repeat} runs each; "
+          "dx um / dp bar against dopri5 rtol 1e-10):")
+    for s, c in HARD:
+        n, o = new[f"{s}|{c}"], old[f"{s}|{c}"]
+        ref = A.reference(s, c)
+        span = "" if ref.horizon >= len(ref.t) else f" over 0-{ref.t[ref.horizon - 1]:g} s"
+        (dxo, dpo), (dxn, dpn) = _off(o[4], ref), _off(n[4], ref)
+        print(f"  {s:20s} {c:6s} {o[0] * 1e3:7.2f} ms -> {n[0] * 1e3:7.2f} ms  "
+              f"{o[0] / n[0]:4.2f}x  (steps {o[1]} -> {n[1]}, rejected {o[2]} -> {n[2]}, "
+              f"rhs {o[3]} -> {n[3]}; dx {dxo:.3g} -> {dxn:.3g} um, dp {dpo:.2g} -> {dpn:.2g} "
+              f"bar{span})")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--baseline-lib", help="another libehacore.so to compare with")
+    ap.add_argument("--baseline", type=Path,
+                    help="another source tree, built into DIR/build, to compare with")
     ap.add_argument("--repeat", type=int, default=7)
     a = ap.parse_args()
     import ehalab
@@ -106,18 +147,8 @@ def main() -> int:
     t_h, steps = ours[f"{HOPSAN}|openloop"][0], ours[f"{HOPSAN}|openloop"][1]
     print(f"hopsan-openloop-sine 20 s: ehalab {t_h * 1e3:.2f} ms ({steps} steps; goal <= 7.5 ms); "
           f"HopsanCLI {HOPSAN_S * 1e3:.0f} ms (quoted): ratio {HOPSAN_S / t_h:.0f}x (goal >= 40x)")
-    if a.baseline_lib:
-        new, old = {}, {}
-        for _ in range(3):  # interleaved, best of all
-            for store, lib in ((new, None), (old, a.baseline_lib)):
-                for k, v in timed(HARD, a.repeat, lib).items():
-                    store[k] = v if k not in store or v[0] < store[k][0] else store[k]
-        print(f"this core against {a.baseline_lib} (best of {3 * a.repeat} runs each):")
-        for s, c in HARD:
-            n, o = new[f"{s}|{c}"], old[f"{s}|{c}"]
-            print(f"  {s:20s} {c:6s} {o[0] * 1e3:7.2f} ms -> {n[0] * 1e3:7.2f} ms  "
-                  f"{o[0] / n[0]:4.2f}x  (steps {o[1]} -> {n[1]}, rejected {o[2]} -> {n[2]}, "
-                  f"rhs {o[3]} -> {n[3]})")
+    if a.baseline:
+        compare_trees(a.baseline, a.repeat)
     return 0
 
 
