@@ -34,13 +34,19 @@ typedef struct {
     double u;
     eha_solver *s;
     int n, nd;
+    double t_load, f_load; /* the load at the last time asked for (the Jacobian's
+                            * columns all ask at one time) */
 } ctx;
 
 static int f(ctx *c, double t, const double *y, double *dy)
 {
     double in[EHA_NINPUT];
     in[EHA_IN_U] = c->u;
-    in[EHA_IN_F] = c->load ? eha_signal_value(c->load, t) : 0.0;
+    if (c->load && t != c->t_load) {
+        c->t_load = t;
+        c->f_load = eha_signal_value(c->load, t);
+    }
+    in[EHA_IN_F] = c->f_load;
     c->s->stats.rhs_evals++;
     return eha_model_rhs(c->m, t, y, in, dy);
 }
@@ -302,10 +308,14 @@ static const double ex_inv[EX_K][EX_K] = {
 /* The quadratures (states ND..N-1) are explicit Euler sums in every row, so
  * their extrapolated value T_44 is one fixed combination of the four rows'
  * increments S_j: T_44 = y + sum_j w_j S_j with the Aitken-Neville weights
- * w_j = prod_{l != j} n_j / (n_j - n_l) of n = 1, 2, 3, 4 (they sum to one).
- * The tableau, the copies and the error norm then run over the ND dynamic
- * states only, and the quadratures cost one add per substep. */
-static const double ex_w[EX_K] = {-1.0 / 6.0, 4.0, -13.5, 32.0 / 3.0};
+ * w_j = prod_{l != j} n_j / (n_j - n_l) of n = 1, 2, 3, 4 (-1/6, 4, -27/2,
+ * 32/3; they sum to one). With S_j = h_j sum_m f_jm + n_j h_j^2 T (h_j = h /
+ * n_j), T_44 = y + h sum_j (w_j / n_j) sum_m f_jm + h^2 T sum_j w_j / n_j:
+ * the substeps only add f (ex_wn = w_j / n_j, ex_wt = their sum). The
+ * tableau, the copies and the error norm then run over the ND dynamic states
+ * only. */
+static const double ex_wn[EX_K] = {-1.0 / 6.0, 2.0, -4.5, 8.0 / 3.0};
+static const double ex_wt = -1.0 / 6.0 + 2.0 - 4.5 + 8.0 / 3.0;
 
 /* 0.9 err^(-1/4), the step factor of an order-4 estimate, without pow */
 static double ex_fac(double err) { return 0.9 / sqrt(sqrt(err)); }
@@ -360,17 +370,20 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
                 double hs = h / (double)nsub, hs2 = hs * hs;
                 if ((rc = w_factor(ND, wa[k > 0], wd[k > 0], wp[k > 0], jac, hs, nd)) != EHA_OK) break;
                 memcpy(yt, y, ND * sizeof yt[0]);
-                for (i = ND; i < N; ++i) qrow[k][i] = 0.0;
                 for (m = 0; m < nsub; ++m) {
-                    double tm = t + (double)m * hs;
-                    if (m == 0) memcpy(ft, f0, sizeof ft);
-                    else if ((rc = f(c, tm, yt, ft)) != EHA_OK) break;
-                    for (i = 0; i < ND; ++i) er[i] = hs * ft[i] + hs2 * tt[i];
+                    const double *fm = f0;
+                    if (m > 0) {
+                        if ((rc = f(c, t + (double)m * hs, yt, ft)) != EHA_OK) break;
+                        fm = ft;
+                        for (i = ND; i < N; ++i) qrow[k][i] += ft[i];
+                    } else {
+                        memcpy(qrow[k] + ND, f0 + ND, (N - ND) * sizeof f0[0]);
+                    }
+                    for (i = 0; i < ND; ++i) er[i] = hs * fm[i] + hs2 * tt[i];
                     /* any fixed matrix keeps the h-expansion, so the rows
                      * without feedback (inactive servo states) are explicit */
                     lu_solve(ND, wa[k > 0], wd[k > 0], wp[k > 0], er, nd);
                     for (i = 0; i < ND; ++i) yt[i] += er[i];
-                    for (i = ND; i < N; ++i) qrow[k][i] += hs * ft[i] + hs2 * tt[i];
                 }
                 if (rc != EHA_OK) break;
                 memcpy(tab[k], yt, sizeof tab[k]);
@@ -405,9 +418,11 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
                  * tolerance by more than EX_LIN. f(y1) is reused as the next f0. */
                 double lin;
                 memcpy(yn, tab[0], sizeof tab[0]);
-                for (i = ND; i < N; ++i)
-                    yn[i] = y[i] + (ex_w[0] * qrow[0][i] + ex_w[1] * qrow[1][i]
-                                    + ex_w[2] * qrow[2][i] + ex_w[3] * qrow[3][i]);
+                for (i = ND; i < N; ++i) {
+                    double acc = ex_wt * h * tt[i];
+                    for (k = 0; k < EX_K; ++k) acc += ex_wn[k] * qrow[k][i];
+                    yn[i] = y[i] + h * acc;
+                }
                 if ((rc = f(c, t + h, yn, f1)) == EHA_OK) {
                     for (i = 0; i < ND; ++i) {
                         double acc = f1[i] - f0[i] - tt[i] * h;
@@ -483,6 +498,8 @@ int eha_solver_advance(eha_solver *s, const eha_model *m, double u,
     c.n = m->n_state;
     c.nd = m->n_dyn;
     c.load = load;
+    c.t_load = NAN;
+    c.f_load = 0.0;
     c.u = u;
     c.s = s;
     s->fail_status = EHA_OK;
