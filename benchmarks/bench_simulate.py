@@ -2,7 +2,7 @@
 scipy, against real time, against Hopsan, and against another build of the core
 (e.g. the main branch's), every ratio measured in this one run.
 
-    python3 benchmarks/bench_simulate.py [--baseline DIR] [--repeat 7]
+    python3 benchmarks/bench_simulate.py [--baseline DIR [--set KEY=VALUE]] [--repeat 7]
 
 - case3-sine 20 s with PID and AFSMC (10 ms samples, default ``extrapolation``
   solver, rtol 1e-6) against the same closed loop with the same equations as a
@@ -20,7 +20,10 @@ scipy, against real time, against Hopsan, and against another build of the core
   Release, Ninja, into DIR/build): each timed as the best of --repeat runs, the
   two interleaved in child processes, three rounds (goal >= 3x on these cases),
   with each run's step, rejection and rhs counts and its max |dx| and max |dp|
-  against the converged reference (dopri5, rtol 1e-10; ehalab.accuracy).
+  against the converged reference (dopri5, rtol 1e-10; ehalab.accuracy) of
+  this checkout's plant. ``--set`` overrides a key in this checkout's runs only:
+  ``--set plant.pocv.pilot_ratio=0`` is the plant 3a9c5df modelled (the
+  pilot-area-ratio POCV came later), i.e. the like-for-like comparison.
 
 Times are the CPU time of one simulate() call (best of the repeats; one core,
 single-threaded), which a loaded machine inflates far less than wall time; the
@@ -51,10 +54,10 @@ _CHILD = """
 import json, sys, time, warnings
 import ehalab
 warnings.simplefilter("ignore")
-cases, repeat = json.loads(sys.argv[1]), int(sys.argv[2])
+cases, repeat, over = json.loads(sys.argv[1]), int(sys.argv[2]), json.loads(sys.argv[3])
 out = {}
 for s, c in cases:
-    sc = ehalab.load_scenario(s)
+    sc = ehalab.load_scenario(s, over) if over else ehalab.load_scenario(s)
     ehalab.simulate(sc, c)
     best = float("inf")
     for _ in range(repeat):
@@ -67,15 +70,17 @@ print(json.dumps(out))
 """
 
 
-def timed(cases, repeat: int, tree: Path | None = None) -> dict[str, list]:
+def timed(cases, repeat: int, tree: Path | None = None, over: dict | None = None) -> dict[str, list]:
     """Best-of-``repeat`` CPU time of simulate() per case, its counts and its
     x, p1, p2, in a child process running this checkout's front and core, or
-    those of the source tree ``tree`` (its src/ and build/libehacore.so)."""
+    those of the source tree ``tree`` (its src/ and build/libehacore.so), with
+    the scenario overrides ``over``."""
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")  # CPU time: one thread
     if tree:
         env["EHALAB_CORE_LIB"] = str(tree / "build" / "libehacore.so")
         env["PYTHONPATH"] = str(tree / "src")
-    out = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(cases), str(repeat)],
+    out = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(cases), str(repeat),
+                          json.dumps(over or {})],
                          env=env, check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -102,21 +107,23 @@ def _off(run: list, ref) -> tuple[float, float]:
     return float(np.max(np.abs(x - ref.x[:n]))) * 1e6, float(dp) / 1e5
 
 
-def compare_trees(tree: Path, repeat: int) -> None:
-    """The six hard runs, this checkout against ``tree``, interleaved, best of
-    all rounds, with counts and accuracy against the converged reference."""
+def compare_trees(tree: Path, repeat: int, over: dict) -> None:
+    """The six hard runs, this checkout (with the overrides ``over``) against
+    ``tree`` (its defaults), interleaved, best of all rounds, with counts and
+    accuracy against the converged reference of this checkout's plant."""
+    import ehalab
     from ehalab import accuracy as A
 
     new, old = {}, {}
     for _ in range(3):  # interleaved, best of all
-        for store, t in ((new, None), (old, tree)):
-            for k, v in timed(HARD, repeat, t).items():
+        for store, t, o in ((new, None, over), (old, tree, None)):
+            for k, v in timed(HARD, repeat, t, o).items():
                 store[k] = v if k not in store or v[0] < store[k][0] else store[k]
-    print(f"this checkout against {tree} (its own front and core; best of {3 * repeat} runs each; "
-          "dx um / dp bar against dopri5 rtol 1e-10):")
+    print(f"this checkout{' with ' + str(over) if over else ''} against {tree} (its own front and "
+          f"core; best of {3 * repeat} runs each; dx um / dp bar against dopri5 rtol 1e-10):")
     for s, c in HARD:
         n, o = new[f"{s}|{c}"], old[f"{s}|{c}"]
-        ref = A.reference(s, c)
+        ref = A.reference(ehalab.load_scenario(s, over), c)
         span = "" if ref.horizon >= len(ref.t) else f" over 0-{ref.t[ref.horizon - 1]:g} s"
         (dxo, dpo), (dxn, dpn) = _off(o[4], ref), _off(n[4], ref)
         print(f"  {s:20s} {c:6s} {o[0] * 1e3:7.2f} ms -> {n[0] * 1e3:7.2f} ms  "
@@ -129,6 +136,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", type=Path,
                     help="another source tree, built into DIR/build, to compare with")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override for this checkout's runs against --baseline (e.g. "
+                         "plant.pocv.pilot_ratio=0, the plant 3a9c5df models)")
     ap.add_argument("--repeat", type=int, default=7)
     a = ap.parse_args()
     import ehalab
@@ -148,7 +158,7 @@ def main() -> int:
     print(f"hopsan-openloop-sine 20 s: ehalab {t_h * 1e3:.2f} ms ({steps} steps; goal <= 7.5 ms); "
           f"HopsanCLI {HOPSAN_S * 1e3:.0f} ms (quoted): ratio {HOPSAN_S / t_h:.0f}x (goal >= 40x)")
     if a.baseline:
-        compare_trees(a.baseline, a.repeat)
+        compare_trees(a.baseline, a.repeat, dict(kv.split("=", 1) for kv in a.set))
     return 0
 
 
