@@ -95,12 +95,13 @@ def _k(builtin: str, **kw) -> dict:
 #: the tuned gains, from :func:`tune_gains` (``ehalab bench --tune-gains``), budget and
 #: objective in :data:`TUNING`; the values are also the C defaults of adrc, arc, vffpi
 TUNED: dict[str, dict[str, float]] = {
-    "pid": {"kp": 1000.0, "ki": 19060.0, "kd": 6.13},
-    "asmc-bl": {"lambda": 25.8, "eta": 0.794, "psi": 0.175},
+    "pid": {"kp": 709.0, "ki": 19400.0, "kd": 5.58},
+    "asmc-bl": {"lambda": 29.7, "eta": 0.767, "psi": 0.542},
     "afsmc-ff": {"lambda": 27.2, "q_a": 3.42e-4},
-    "adrc": {},    # omega_c 15.3, omega_o 18.3: the C defaults
-    "arc": {},     # k1 48.1, k2 4350, k3 24.9: the C defaults
-    "vffpi": {},   # kp 505, ki 18300: the C defaults
+    "adrc": {},    # omega_c 9.85, omega_o 26.7: the C defaults
+    "arc": {},     # k1 46.2, k2 4690, k3 45.4: the C defaults
+    "vffpi": {},   # kp 453, ki 18600: the C defaults
+    "mpc": {},     # the C defaults
 }
 
 #: the SMC family's nominal model (the third-order x(3) = f + g_n u) and what it reads
@@ -120,6 +121,9 @@ CONTROLLERS: list[Entry] = [
           model="velocity"),
     Entry("arc", "arc", "backstepping adaptive robust control (Yao), pressure feedback",
           _k("arc", **TUNED["arc"]), position_only=None, model="pump-force",
+          needs=("x", "v", "p1", "p2")),
+    Entry("mpc", "mpc", "linear MPC, condensed QP by FISTA, pressure feedback",
+          _k("mpc", **TUNED["mpc"]), position_only=None, model="pump-force",
           needs=("x", "v", "p1", "p2")),
     Entry("asmc-paper", "asmc", "the paper's ASMC (sign law, eta = 1.5 rad/s)",
           position_only=_k("asmc", sensing=1.0), paper=True, **SMC),
@@ -203,6 +207,7 @@ TUNING = {
     "params": {
         "pid": ["kp=50:5000:log", "ki=1:20000:log", "kd=0:20"],
         "vffpi": ["kp=50:5000:log", "ki=1:20000:log"],
+        "mpc": ["w_du=1e-4:10:log", "observer_bandwidth=5:50:log"],
         "adrc": ["omega_c=1:50:log", "omega_o=5:300:log"],
         "arc": ["k1=2:50:log", "k2=100:5000:log", "k3=2:50:log"],
         "asmc-bl": ["lambda=2:30:log", "eta=0.05:10:log", "psi=0.01:10:log"],

@@ -227,8 +227,11 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
         n = workers or sum(client.nthreads().values()) or 1
         yield client.get_executor(), n
     except BaseException:
-        # interrupted: the shutdown of workers in mid-batch is expected, not news
+        # interrupted: the shutdown of workers in mid-batch is expected, not news, here
+        # and in the local workers (a heartbeat that misses the closing scheduler)
         log.setLevel(logging.CRITICAL)
+        if cluster is not None:
+            _quiet_workers(client)
         raise
     finally:
         try:
@@ -237,6 +240,25 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
                 cluster.close()
         finally:
             log.setLevel(level)
+
+
+def _quiet_distributed_log() -> None:
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
+def _quiet_workers(client, timeout: float = 2.0) -> None:
+    """Silence ``distributed``'s log in the local workers and nannies before they are
+    closed; at most `timeout` seconds, and never an error of its own."""
+    def run() -> None:
+        for nanny in (False, True):
+            try:
+                client.run(_quiet_distributed_log, nanny=nanny, on_error="ignore")
+            except Exception:  # noqa: BLE001 - a closing cluster: nothing left to quiet
+                pass
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(timeout)
 
 
 def pump(ex: cf.Executor, fn: Callable, tasks: Iterator, on_done: Callable[[Any, Any, Any], None],
