@@ -294,7 +294,7 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
     /* the right-hand side flattened: potentials; flows, then rates */
     m->n_pot = m->n_op = m->n_check = m->n_output = 0;
     m->n_pstate = m->n_mstate = m->n_pparam = 0;
-    for (pass = 0; pass < 3; ++pass)
+    for (pass = 0; pass < 3; ++pass) {
         for (i = 0; i < m->n_comp; ++i) {
             const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
             const eha_inst *c = &m->comp[i];
@@ -314,8 +314,9 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
                 m->op[m->n_op].comp = (int)(i * (int)sizeof(eha_inst));
                 m->op[m->n_op++].fn = pass == 1 ? cl->flows : cl->rates;
             }
-            if (pass == 1 && i == m->n_comp - 1) m->n_flowop = m->n_op;
         }
+        if (pass == 1) m->n_flowop = m->n_op; /* the flows end here */
+    }
     for (i = 0; i < m->n_comp; ++i) {
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
         m->cls[i] = cl;
