@@ -1,8 +1,8 @@
 """The model Jacobian (``eha_model_jacobian``): the components' analytic blocks
 against central differences of the right-hand side, on every bundled circuit,
 along simulated runs and across the valve, cavitation, end-stop and friction
-regions; the finite-difference fallback for a circuit with a component without
-a block (the 4/3 valve)."""
+regions; the finite-difference fallback (a circuit with more active states than
+the analytic path takes)."""
 
 from __future__ import annotations
 
@@ -71,6 +71,8 @@ RUNS = [
     ("openloop-speed-profile", "openloop", ["plant.servo.time_constant=0.01"]),
     ("eha-double-rod-openloop", "openloop", []),
     ("eha-accumulator-step", "pid", []),
+    ("valve-cylinder-step", "pid", []),
+    ("valve-cylinder-openloop", "openloop", []),
 ]
 
 
@@ -126,17 +128,21 @@ def test_analytic_jacobian_across_valve_bands_stops_and_cavitation(circuit_case)
     assert worst < 1e-6, worst
 
 
-def test_finite_difference_fallback_for_a_component_without_a_block():
-    sc = ehalab.load_scenario("valve-cylinder-step")
-    pl, b = Plant(sc), Builtin("pid", sc)
-    buf = pl.model.instance(sc.plant_vector())
-    na = _core.lib.eha_model_count(buf, ACTIVE)
-    for k in range(200):
-        m = pl.measure()
-        u = b.step(m.t, m)
-        if k % 20 == 0:
-            w, n = _worst(buf, pl.model, pl.state(), [u, 0.0])
-            # forward differences (one rhs per active column, plus f0 here)
-            assert n == na + 1
-            assert w < 1e-4, w
-        pl.advance(u)
+def test_finite_difference_fallback_beyond_the_analytic_size():
+    """17 volume nodes in a chain of orifices from a tank: more active states
+    than EHA_JACMAX (16), so forward differences, one rhs per column."""
+    n = 17
+    lines = ["comp tank tank tank T"]
+    for i in range(n):
+        lines += [f"comp volume v{i} v{i} N{i}", f"default v{i}.volume {1e-6 * (i + 1):g}",
+                  f"comp orifice o{i} o{i} {'T' if i == 0 else f'N{i - 1}'} N{i}"]
+    model = _core.Model("\n".join(lines) + "\n")
+    buf = model.instance()
+    assert _core.lib.eha_model_count(buf, ACTIVE) == n
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        y = np.zeros(model.n_state)
+        y[:n] = rng.uniform(-0.5e5, 50e5, n)
+        w, nrhs = _worst(buf, model, y, [0.0, 0.0])
+        assert nrhs == n + 1  # f0 (not given) and one per column
+        assert w < 1e-4, w

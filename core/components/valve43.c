@@ -12,6 +12,7 @@
 #include "eha/eha_component.h"
 
 double eha_orifice_flow(double k, double dp, double tr);
+double eha_orifice_flow_d(double k, double dp, double tr);
 
 enum { QR, DPR, WN, ZETA, TR, LEAK, NP };
 
@@ -71,6 +72,43 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+/* d opening / d s */
+static double opening_d(double s, double e) { return 0.5 * (1.0 + s / sqrt(s * s + e * e)); }
+
+/* one land passing Q(k o, p_a - p_b) from node a to node b: its pressure
+ * derivatives and, through the opening o(s), its spool derivative (column ks) */
+static void land(eha_jac *J, int a, int b, double ko, double dko_ds, double dp, double tr, int ks)
+{
+    double d = eha_orifice_flow_d(ko, dp, tr);
+    eha_jac_pass(J, a, b, a, d);
+    eha_jac_pass(J, a, b, b, -d);
+    if (ks >= 0) {
+        double ds = eha_orifice_flow(dko_ds, dp, tr);
+        J->dq[a][ks] -= ds;
+        J->dq[b][ks] += ds;
+    }
+}
+
+/* the four lands (P->A, B->T open for s > 0; P->B, A->T for s < 0) and the
+ * spool's linear second-order lag */
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    const double *q = c->p;
+    int np = c->node[0], nt = c->node[1], na = c->node[2], nb = c->node[3], r = c->s0;
+    int ks = r < J->nd ? r : -1;
+    double s = y[r], k = c->d[0], tr = q[TR];
+    double op = opening(s, q[LEAK]), on = opening(-s, q[LEAK]);
+    double dop = opening_d(s, q[LEAK]), don = -opening_d(-s, q[LEAK]);
+    double pp = e->p[np], pt = e->p[nt], pa = e->p[na], pb = e->p[nb];
+    land(J, np, na, k * op, k * dop, pp - pa, tr, ks);
+    land(J, nb, nt, k * op, k * dop, pb - pt, tr, ks);
+    land(J, np, nb, k * on, k * don, pp - pb, tr, ks);
+    land(J, na, nt, k * on, k * don, pa - pt, tr, ks);
+    eha_jac_add(J, r, r + 1, 1.0);
+    eha_jac_add(J, r + 1, r, -q[WN] * q[WN]);
+    eha_jac_add(J, r + 1, r + 1, -2.0 * q[ZETA] * q[WN]);
+}
+
 static void output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
     (void)dy;
@@ -90,5 +128,5 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 const eha_comp_class eha_comp_valve43 = {
     "valve43", "4/3 proportional valve (critically centred, datasheet parameters, 2nd-order spool)",
     params, NP, ports, 5, states, 2, NULL, 0, outputs, 4,
-    0, 0, 0, setup, NULL, flows, NULL, init, NULL, output, NULL, /* Jacobian: finite differences */
+    0, 0, 0, setup, NULL, flows, NULL, init, NULL, output, jacobian,
 };
