@@ -18,7 +18,7 @@ control step?
    run and of the ``tol = 0`` run, a load-independent measure.
 
 The floating-point operation count per step is the formula of
-docs/controllers.md (section 18b) evaluated at the iterations used.
+docs/controllers.md (section 20) evaluated at the iterations used.
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def callgrind_ir(exe: Path, f: Path) -> float:
 
 
 def flops(n: int, preview: int, iters: float) -> float:
-    """Floating-point operations of one step (docs/controllers.md, section 18b)."""
+    """Floating-point operations of one step (docs/controllers.md, section 20)."""
     return 40 + 2 * n * (5 + preview + 1) + iters * (2 * n * n + 10 * n)
 
 

@@ -1,4 +1,4 @@
-"""The linear MPC (core/src/eha_ctrl_mpc.c, docs/controllers.md section 18b).
+"""The linear MPC (core/src/eha_ctrl_mpc.c, docs/controllers.md section 20).
 
 Known truths: the prediction model and its ZOH discretisation against scipy's
 ``expm`` of the same equations written here again; the condensed QP matrices

@@ -1,7 +1,7 @@
 /* eha_ctrl_mpc.c - linear model predictive control (MPC) of the EHA position,
  * condensed QP solved by accelerated projected gradient (FISTA) with a
  * fixed maximum number of iterations (derivation: docs/controllers.md,
- * section 18b).
+ * section 20).
  *
  * Prediction model: the cap-side linearisation of the plant at x0 (rod line
  * at tank pressure through its POCV, the nominal case of the other

@@ -159,7 +159,7 @@ int eha_mpc_check(const eha_ctrl *c, int *bad);
 int eha_mpc_reset(eha_ctrl *c);
 int eha_mpc_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
 /* MPC building blocks, exposed for tests (eha_ctrl_mpc.c, docs/controllers.md
- * section 18b). p: the parameter vector in table order (double). */
+ * section 20). p: the parameter vector in table order (double). */
 /* continuous prediction model [A B], states x, v, F, d_F, d_q */
 void eha_mpc_model(const double *p, double ab[5][6]);
 /* [Ad Bd] = top rows of expm([A B; 0 0] h) (scaling and squaring, Taylor) */
