@@ -171,3 +171,17 @@ def test_iterations_stay_below_the_cap():
         r = ehalab.simulate(case, "mpc")
         it = r["r_hat"]
         assert 1 <= it.max() < _params()[0]["max_iter"], case
+
+
+def test_at_rest_the_observer_holds_the_load_and_the_leakage_command():
+    # at a rest point the model's predictions are exact (docs: why two disturbances):
+    # d_F = F_h = the 1 kN load, and the command is u_ss, the flow the leakage takes
+    r = ehalab.simulate("case1-step-130kg", "mpc",
+                        overrides={"sim.duration": "8 s", "controller.mpc.prefilter_tau": 0.3})
+    k = r.t >= 6.0
+    ap = math.pi / 4 * 0.02 ** 2
+    fh = ap * r["p1"][k] - (ap - math.pi / 4 * 0.01 ** 2) * r["p2"][k]
+    np.testing.assert_allclose(r["f_hat"][k], fh, rtol=1e-4)
+    np.testing.assert_allclose(r["f_hat"][k], 1000.0, rtol=1e-3)
+    np.testing.assert_allclose(r["u"][k], r["u_eq"][k], atol=2e-3)   # QP tol 1e-3 rad/s
+    assert np.max(np.abs(r["v"][k])) < 1e-5

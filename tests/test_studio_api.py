@@ -77,7 +77,7 @@ def test_forms_list_every_schema_key(client):
     assert (lam["unit"], lam["group"], lam["lo"], lam["hi"]) == ("1/s", "controller.afsmc", 1e-6, 1e6)
     assert "case3-sine" in m["scenarios"] and m["first"] == "case3-sine"
     assert set(m["controllers"]) == {"openloop", "pid", "smc", "asmc", "afsmc", "adrc", "arc",
-                                     "vffpi"}
+                                     "vffpi", "mpc"}
     assert "eha-paper" in m["circuits"]
 
 
