@@ -152,7 +152,7 @@ def test_case3_sine_steady_error_bound():
         assert e.max() < 0.05e-3, mass
 
 
-@pytest.mark.parametrize("umax, w_du", [(104.71975511965977, 1e-3), (20.0, 3.72)])
+@pytest.mark.parametrize("umax, w_du", [(104.71975511965977, 1e-3), (20.0, 2.3)])
 def test_box_constraint_is_respected(umax, w_du):
     # a raw 40 mm step drives the command into the box (the servo limit needs a
     # light move weight to be reached)

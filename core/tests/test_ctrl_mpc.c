@@ -51,6 +51,11 @@ static void test_table_and_checks(void)
     set(EHA_CTRL_MPC, p, "preview", 4.0);
     CHECK(eha_ctrl_init(&c, EHA_CTRL_MPC, p, n, 0.01, &bad) == EHA_ERR_PARAM);
     CHECK(bad == key_index(EHA_CTRL_MPC, "preview"));
+    n = defaults(EHA_CTRL_MPC, p);
+    set(EHA_CTRL_MPC, p, "w_x", 0.0);
+    set(EHA_CTRL_MPC, p, "w_du", 0.0);
+    CHECK(eha_ctrl_init(&c, EHA_CTRL_MPC, p, n, 0.01, &bad) == EHA_ERR_PARAM);
+    CHECK(bad == key_index(EHA_CTRL_MPC, "w_x"));
 }
 
 /* systems whose exponential is known in closed form */

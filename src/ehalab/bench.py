@@ -170,7 +170,7 @@ TUNING = {
     "params": {
         "pid": ["kp=50:5000:log", "ki=1:20000:log", "kd=0:20"],
         "vffpi": ["kp=50:5000:log", "ki=1:20000:log"],
-        "mpc": ["w_du=1e-4:10:log", "observer_bandwidth=5:300:log"],
+        "mpc": ["w_du=1e-4:10:log", "observer_bandwidth=5:50:log"],
         "adrc": ["omega_c=1:50:log", "omega_o=5:300:log"],
         "arc": ["k1=2:50:log", "k2=100:5000:log", "k3=2:50:log"],
         "asmc-bl": ["lambda=2:30:log", "eta=0.05:10:log", "psi=0.01:10:log"],

@@ -151,6 +151,7 @@ _CROSS_CHECKS = {
     "max_iter": "must be an integer",
     "preview": "must be an integer (0 to 3)",
     "annulus_area": "must not exceed piston_area",
+    "w_x": "w_x, w_du and w_u must not all be 0",
 }
 
 
