@@ -145,14 +145,14 @@ def test_case1_step_settles_without_overshoot(case):
 
 
 def test_case3_sine_steady_error_bound():
-    # docs: max |e| for t >= 10 s, 0.024 and 0.025 mm measured at 60 and 100 kg; bound 0.05 mm
+    # docs: max |e| for t >= 10 s, 0.015 mm measured at 60 and 100 kg; bound 0.05 mm
     for mass in (60.0, 100.0):
         r = ehalab.simulate("case3-sine", "mpc", overrides={"plant.load.mass": mass})
         e = np.abs(_err(r))[r.t >= 10.0]
         assert e.max() < 0.05e-3, mass
 
 
-@pytest.mark.parametrize("umax, w_du", [(104.71975511965977, 1e-3), (20.0, 2.3)])
+@pytest.mark.parametrize("umax, w_du", [(104.71975511965977, 1e-3), (20.0, 2.41)])
 def test_box_constraint_is_respected(umax, w_du):
     # a raw 40 mm step drives the command into the box (the servo limit needs a
     # light move weight to be reached)

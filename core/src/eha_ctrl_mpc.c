@@ -48,11 +48,11 @@
     X(HORIZON, "horizon", "", 20.0, 1.0, (double)EHA_MPC_NMAX, "prediction horizon N in prediction steps (integer; compile-time maximum EHA_MPC_NMAX)") \
     X(HP, "prediction_step", "s", 0.01, 0.0, 10.0, "prediction step h = max(sample time, this): the horizon spans N h") \
     X(WX, "w_x", "1/m**2", 1e6, 0.0, 1e15, "weight of the predicted position error (x_i - r_i)^2") \
-    X(WDU, "w_du", "1/(rad/s)**2", 2.3, 0.0, 1e15, "weight of the move (u_j - u_{j-1})^2") \
+    X(WDU, "w_du", "1/(rad/s)**2", 2.41, 0.0, 1e15, "weight of the move (u_j - u_{j-1})^2") \
     X(WU, "w_u", "1/(rad/s)**2", 0.0, 0.0, 1e15, "weight of (u_j - u_ss)^2, u_ss the steady command for the estimated disturbances") \
     X(ITER, "max_iter", "", 100.0, 1.0, 10000.0, "maximum FISTA iterations per sample (integer): bounds the worst-case time") \
     X(TOL, "tol", "rad/s", 1e-3, 0.0, 1e9, "stop when the projected-gradient step max |U - Y| is below this") \
-    X(WO, "observer_bandwidth", "rad/s", 34.9, 1e-6, 1e6, "disturbance observer: both error poles at z = exp(-w_o dt)") \
+    X(WO, "observer_bandwidth", "rad/s", 38.3, 1e-6, 1e6, "disturbance observer: both error poles at z = exp(-w_o dt)") \
     X(PREVIEW, "preview", "", 2.0, 0.0, 3.0, "reference over the horizon: 0 = held, k = Taylor extrapolation from r' .. r^(k) (integer)") \
     X(M, "mass", "kg", 100.0, 1e-9, 1e9, "nominal moving mass (the paper's)") \
     X(C, "viscous_damping", "N*s/m", 1000.0, 0.0, 1e9, "nominal viscous friction (the plant default)") \
