@@ -54,7 +54,7 @@ def plants(out):
 def controllers(out):
     sc = ehalab.load_scenario(*CLOSED)
     return {(name, v): fmi.export_controller(name, out / f"{name}{v}.fmu", v, sc)
-            for name in ("pid", "asmc", "afsmc", "arc") for v in (2, 3)}
+            for name in ("pid", "asmc", "afsmc", "arc", "mpc") for v in (2, 3)}
 
 
 def _assert_close(ref: dict, got: dict, cols, n=None):
@@ -275,7 +275,7 @@ def test_manual_loop_closed_loop_python_pid_matches_simulate(plants, v):
     _assert_close(ref.data, {"x": xs, "u": us}, ["x", "u"])
 
 
-@pytest.mark.parametrize("name", ["pid", "afsmc", "arc"])
+@pytest.mark.parametrize("name", ["pid", "afsmc", "arc", "mpc"])
 @pytest.mark.parametrize("v", [2, 3])
 def test_plant_and_controller_fmus_cosimulate_like_simulate(plants, controllers, name, v):
     sc = ehalab.load_scenario(*CLOSED)
