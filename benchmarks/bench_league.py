@@ -45,6 +45,40 @@ def cost_table(runs) -> str:
     return "\n".join(lines)
 
 
+def side_by_side(cases, repeat: int = 3) -> dict[str, float]:
+    """CPU seconds of one nominal run per case, averaged over its applicable controllers
+    with the bench's settings; best of ``repeat`` rounds that alternate the cases."""
+    import ehalab
+    from ehalab import bench
+
+    jobs = {c: [(e.builtin, bench._case_overrides(c, e, quick=False)[0])
+                for e in bench.CONTROLLERS if not bench.not_applicable(e.name, c)]
+            for c in cases}
+    for c, js in jobs.items():  # warm-up: load, compile, cache
+        ehalab.simulate(c, js[0][0], overrides=js[0][1])
+    best = {c: float("inf") for c in cases}
+    for _ in range(repeat):
+        for c, js in jobs.items():
+            t = time.process_time()
+            for b, ov in js:
+                ehalab.simulate(c, b, overrides=ov)
+            best[c] = min(best[c], (time.process_time() - t) / len(js))
+    return best
+
+
+def cost_estimate(runs, per_run: dict[str, float]) -> str:
+    """Markdown: each case's CPU per run (side by side) times its runs, and its share."""
+    n = runs.groupby("case", sort=False).size()
+    cpu = {c: per_run[c] * n[c] for c in n.index}
+    total = sum(cpu.values())
+    lines = ["| case | CPU per nominal run [ms] | runs | estimated CPU [s] | share |",
+             "|---|---|---|---|---|"]
+    lines += [f"| `{c}` | {1e3 * per_run[c]:.1f} | {n[c]} | {cpu[c]:.0f} | "
+              f"{100 * cpu[c] / total:.1f} % |" for c in n.index]
+    lines.append(f"| all | | {n.sum()} | {total:.0f} | 100 % |")
+    return "\n".join(lines)
+
+
 def splice(doc: Path, league_md: str, figures: list[str], note: str) -> None:
     """Replace the league block of ``doc`` (atomically) and copy the figures beside it."""
     from ehalab._atomic import write_text
@@ -69,10 +103,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--resume", action="store_true", help="continue the bench in --out")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--no-docs", action="store_true", help="do not touch docs/bench.md")
+    p.add_argument("--cost-only", action="store_true", help="only the side-by-side cost per "
+                   "case of a finished bench in --out (no bench run, no docs)")
     a = p.parse_args(argv)
     import pandas as pd
 
     from ehalab import bench
+
+    if a.cost_only:
+        runs = pd.read_csv(Path(a.out) / "runs.csv")
+        print(f"load average {os.getloadavg()[0]:.2f}")
+        print(cost_estimate(runs, side_by_side(list(dict.fromkeys(runs["case"])))))
+        print(f"load average {os.getloadavg()[0]:.2f}")
+        return 0
 
     load0 = os.getloadavg()
     t0, c0 = time.perf_counter(), _cpu()

@@ -15,18 +15,25 @@ What is compared (docs/controllers.md, sections 14-18, and docs/bench.md):
   derivative filter, ASMC with a boundary layer, ADRC, ARC, velocity
   feed-forward + PI, the AFSMC with tuned gains), whose gains come from one
   procedure applied to all (:data:`TUNING`, :func:`tune_gains`).
-* :data:`CASES`: the paper's cases. Every controller sees the same reference:
-  on step cases every controller (PID included) gets the same third-order
-  prefilter (``prefilter_tau`` = 0.3 s), on sine cases none does.
+* :data:`CASES`: the paper's cases (:data:`PAPER_CASES`) and a step and a sine
+  case on each other bundled circuit (:data:`CIRCUIT_CASES`); a controller runs
+  on a circuit where it applies, with the nominal model from the circuit
+  (:mod:`ehalab.bench_circuits`), and is an n/a row elsewhere. Every controller
+  sees the same reference: on step cases every controller (PID included) gets
+  the same third-order prefilter (``prefilter_tau`` = 0.3 s), on sine cases
+  none does.
 * :data:`VARIANTS`: nominal; mass 60 / 160 kg; beta 1.0 GPa; Coulomb friction
-  100 N; 2nd-order servo at 200 rad/s; internal leakage x10; position-only
-  sensing with 5 um noise and 1 um quantisation; sample time 1 ms / 20 ms.
-* :data:`MC_DISTS`: a Monte Carlo over the plausible range of every unstated
-  plant parameter (>= 200 draws by default).
+  100 N; 2nd-order servo at 200 rad/s (on the valve circuit its spool slowed to
+  100 rad/s instead); internal leakage x10; position-only sensing with 5 um
+  noise and 1 um quantisation; sample time 1 ms / 20 ms; each where the case's
+  circuit has its keys (:func:`case_variants`).
+* :data:`MC_DISTS` (and :data:`MC_CIRCUIT_DISTS`): a Monte Carlo over the
+  plausible range of every unstated plant parameter of the case's circuit
+  (>= 200 draws by default, :func:`mc_dists`).
 
 Metrics (C-side, :data:`ehalab.studies.METRICS`): on the sine cases over the
-steady window t >= 10 s (the paper's), on the step cases over the whole run
-with the steady error = |e| at the last sample.
+steady window, the second half of the run (t >= 10 s on the paper's), on the
+step cases over the whole run with the steady error = |e| at the last sample.
 """
 
 from __future__ import annotations
@@ -43,8 +50,9 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Entry", "Variant", "CONTROLLERS", "CASES", "VARIANTS", "MC_DISTS", "TUNING",
-           "bench", "league", "tune_gains", "add_cli"]
+__all__ = ["Entry", "Variant", "CONTROLLERS", "CASES", "PAPER_CASES", "CIRCUIT_CASES",
+           "VARIANTS", "MC_DISTS", "MC_CIRCUIT_DISTS", "TUNING", "bench", "league",
+           "tune_gains", "not_applicable", "case_variants", "mc_dists", "add_cli"]
 
 MM = 1e-3
 KV = 0.011549296585513720  # m/s per rad/s: eta_v D / (2 pi A_p) of the paper plant
@@ -586,15 +594,17 @@ def add_cli(subparsers) -> None:
     """Register ``ehalab bench``."""
     p = subparsers.add_parser(
         "bench", help="league of controllers: every case, a robustness set, a Monte Carlo",
-        description="Run every bench controller on every paper case under the robustness set "
-                    "(nominal, mass 60/160 kg, beta 1 GPa, Coulomb 100 N, 2nd-order servo "
-                    "200 rad/s, leakage x10, position-only sensing with noise, sample time "
-                    "1/20 ms) and a Monte Carlo over the plausible plant ranges; write a ranked "
-                    "league table per case (league.md, league.html, league.json) with plots "
-                    "and frequency-domain margins.")
+        description="Run every bench controller on every paper case and on a step and a sine "
+                    "case of each other bundled circuit (where it applies: n/a rows say why "
+                    "not) under the robustness set (nominal, mass 60/160 kg, beta 1 GPa, "
+                    "Coulomb 100 N, 2nd-order servo 200 rad/s or the valve's spool at "
+                    "100 rad/s, leakage x10, position-only sensing with noise, sample time "
+                    "1/20 ms) and a Monte Carlo over the circuit's plausible ranges; write a "
+                    "ranked league table per case (league.md, league.html, league.json) with "
+                    "plots and frequency-domain margins.")
     p.add_argument("--out", "-o", default=None, help="output folder (default bench-out)")
-    p.add_argument("--quick", action="store_true", help="a few seconds (tests): 2 cases, "
-                   "4 s runs, 3 variants, 4 Monte Carlo draws")
+    p.add_argument("--quick", action="store_true", help="a few seconds (tests): 3 cases, "
+                   "runs of at most 4 s, 3 variants, 4 Monte Carlo draws")
     p.add_argument("--cases", nargs="+", metavar="CASE", help=f"subset of {', '.join(CASES)}")
     p.add_argument("--controllers", nargs="+", metavar="NAME",
                    help=f"subset of {', '.join(e.name for e in CONTROLLERS)}")
