@@ -101,8 +101,10 @@ def test_circuit_case_league_has_every_controller_and_its_na_rows(quick):
         [e.name for e in bench.CONTROLLERS if bench.not_applicable(e.name, "valve-cylinder-step")]
     assert {r["controller"] for r in rows} == {e.name for e in bench.CONTROLLERS}
     na = {r["controller"]: r["na"] for r in rows if r["rank"] is None}
-    assert set(na) == {"arc", "pid-paper", "asmc-paper", "afsmc-paper"}
-    assert "pump" in na["arc"] and all("paper" in na[n] for n in na if n != "arc")
+    # the pump-force models (ARC, MPC) do not cover a valve; the paper's literal gains are rpm
+    assert set(na) == {"arc", "mpc", "pid-paper", "asmc-paper", "afsmc-paper"}
+    assert "pump" in na["arc"] and "pump" in na["mpc"]
+    assert all("paper" in na[n] for n in na if n not in ("arc", "mpc"))
     ranked = [r for r in rows if r["rank"] is not None]
     assert [r["rank"] for r in ranked] == list(range(1, len(ranked) + 1))
     for r in ranked:

@@ -290,14 +290,46 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
         }
     }
     for (i = 0; i < m->n_param; ++i) m->p[i] = m->param[i].def;
-    /* the passes of the right-hand side */
-    m->n_pot = m->n_flow = m->n_rate = 0;
+    /* the right-hand side flattened: potentials; flows, then rates */
+    m->n_pot = m->n_op = m->n_check = m->n_output = 0;
+    m->n_pstate = m->n_mstate = m->n_pparam = 0;
+    for (pass = 0; pass < 3; ++pass)
+        for (i = 0; i < m->n_comp; ++i) {
+            const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
+            const eha_inst *c = &m->comp[i];
+            if (pass == 0 && cl->potential == eha_potential_param) {
+                m->pparam_node[m->n_pparam] = (unsigned char)c->node[0];
+                m->pparam_comp[m->n_pparam++] = (unsigned char)i;
+            } else if (pass == 0 && cl->potential == eha_potential_state && cl->ports[0].type == EHA_PORT_MECH) {
+                m->mstate_node[m->n_mstate] = (unsigned char)c->node[0];
+                m->mstate_src[m->n_mstate++] = (unsigned char)c->s0;
+            } else if (pass == 0 && cl->potential == eha_potential_state) {
+                m->pstate_node[m->n_pstate] = (unsigned char)c->node[0];
+                m->pstate_src[m->n_pstate++] = (unsigned char)c->s0;
+            } else if (pass == 0 && cl->potential) {
+                m->pot_comp[m->n_pot] = (unsigned char)i;
+                m->pot_fn[m->n_pot++] = cl->potential;
+            } else if (pass > 0 && (pass == 1 ? cl->flows : cl->rates)) {
+                m->op_comp[m->n_op] = (unsigned char)i;
+                m->op_fn[m->n_op++] = pass == 1 ? cl->flows : cl->rates;
+            }
+        }
     for (i = 0; i < m->n_comp; ++i) {
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
-        if (cl->potential) { m->pot[m->n_pot] = (unsigned char)i; m->pot_fn[m->n_pot++] = cl->potential; }
-        if (cl->flows) { m->flow[m->n_flow] = (unsigned char)i; m->flow_fn[m->n_flow++] = cl->flows; }
-        if (cl->rates) { m->rate[m->n_rate] = (unsigned char)i; m->rate_fn[m->n_rate++] = cl->rates; }
+        m->cls[i] = cl;
+        if (cl->check) m->check_comp[m->n_check++] = (unsigned char)i;
+        if (cl->output) m->output_comp[m->n_output++] = (unsigned char)i;
     }
+    /* the Jacobian blocks: flows-only components first, then those with rates */
+    m->jac_analytic = 1;
+    m->n_jac = 0;
+    for (pass = 0; pass < 2; ++pass)
+        for (i = 0; i < m->n_comp; ++i) {
+            const eha_comp_class *cl = m->cls[i];
+            if (!cl->flows && !cl->rates) continue;
+            if (!cl->jacobian) m->jac_analytic = 0;
+            else if ((cl->rates != NULL) == pass) m->jac_comp[m->n_jac++] = (unsigned char)i;
+        }
     return EHA_OK;
 }
 
@@ -520,23 +552,54 @@ int eha_model_output_info(const eha_model *m, int i, const char **name, const ch
 }
 
 /* ------------------------------------------------------------ evaluation */
-static int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+static inline void potentials(const eha_model *m, eha_eval *e, const double *y)
 {
-    int i, rc, n;
+    int i;
+    for (i = 0; i < m->n_pstate; ++i) e->p[m->pstate_node[i]] = y[m->pstate_src[i]];
+    for (i = 0; i < m->n_mstate; ++i) {
+        e->x[m->mstate_node[i]] = y[m->mstate_src[i]];
+        e->v[m->mstate_node[i]] = y[m->mstate_src[i] + 1];
+    }
+    for (i = 0; i < m->n_pparam; ++i) e->p[m->pparam_node[i]] = m->comp[m->pparam_comp[i]].p[0];
+    for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot_comp[i]], e, y);
+}
+
+/* clear the node sums of n nodes (a fixed size for small circuits: inlined stores) */
+static inline void clear_sums(eha_eval *e, int n)
+{
+    if (n <= 8) {
+        memset(e->q, 0, 8 * sizeof(double));
+        memset(e->qd, 0, 8 * sizeof(double));
+        memset(e->vol, 0, 8 * sizeof(double));
+        memset(e->f, 0, 8 * sizeof(double));
+    } else {
+        memset(e->q, 0, sizeof(double) * (size_t)n);
+        memset(e->qd, 0, sizeof(double) * (size_t)n);
+        memset(e->vol, 0, sizeof(double) * (size_t)n);
+        memset(e->f, 0, sizeof(double) * (size_t)n);
+    }
+}
+
+/* 1 when all n values are finite (x * 0 is NaN for an infinite or NaN x) */
+static inline int all_finite(const double *x, int n)
+{
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) acc += x[i] * 0.0;
+    return acc == 0.0;
+}
+
+static inline int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+{
+    int i, rc;
     e->t = t;
     e->node_state = m->node_state;
-    n = m->n_node;
-    memset(e->q, 0, sizeof(double) * (size_t)n);
-    memset(e->qd, 0, sizeof(double) * (size_t)n);
-    memset(e->vol, 0, sizeof(double) * (size_t)n);
-    memset(e->f, 0, sizeof(double) * (size_t)n);
+    clear_sums(e, m->n_node);
     e->s[0] = in[EHA_IN_U];
     e->s[1] = in[EHA_IN_F];
-    for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot[i]], e, y);
-    for (i = 0; i < m->n_flow; ++i)
-        if ((rc = m->flow_fn[i](&m->comp[m->flow[i]], e, y, dy)) != EHA_OK) return rc;
-    for (i = 0; i < m->n_rate; ++i)
-        if ((rc = m->rate_fn[i](&m->comp[m->rate[i]], e, y, dy)) != EHA_OK) return rc;
+    potentials(m, e, y);
+    for (i = 0; i < m->n_op; ++i)
+        if ((rc = m->op_fn[i](&m->comp[m->op_comp[i]], e, y, dy)) != EHA_OK) return rc;
     return EHA_OK;
 }
 
@@ -548,6 +611,66 @@ int eha_model_rhs(const eha_model *m, double t, const double *y, const double *i
     return eval(m, &e, t, y, in, dy);
 }
 
+int eha_model_jacobian(const eha_model *m, double t, const double *y, const double *in,
+                       const double *f0, double *jac, int ld, int *n_rhs)
+{
+    eha_eval e;
+    double dy[EHA_MAXSTATE];
+    int i, j, rc, nd, nrhs = 0;
+    if (n_rhs) *n_rhs = 0;
+    if (!m || !y || !in || !jac) return EHA_ERR_NULL;
+    if (!m->ready) return EHA_ERR_USAGE;
+    nd = m->n_active;
+    if (ld < nd || ld < 1) return EHA_ERR_USAGE;
+    memset(jac, 0, sizeof(double) * (size_t)(m->n_state * ld));
+    if (m->jac_analytic && nd <= EHA_JACMAX) {
+        eha_jac J;
+        rc = eval(m, &e, t, y, in, dy);
+        if (n_rhs) *n_rhs = 1;
+        if (rc != EHA_OK) return rc;
+        J.nd = nd;
+        J.ld = ld;
+        J.node_state = m->node_state;
+        J.jac = jac;
+        memset(J.dq, 0, sizeof J.dq[0] * (size_t)m->n_node);
+        memset(J.dvol, 0, sizeof J.dvol[0] * (size_t)m->n_node);
+        memset(J.df, 0, sizeof J.df[0] * (size_t)m->n_node);
+        for (i = 0; i < m->n_jac; ++i) {
+            const eha_inst *c = &m->comp[m->jac_comp[i]];
+            m->cls[c->idx]->jacobian(c, &e, y, &J);
+        }
+        return all_finite(jac, m->n_dyn * ld) ? EHA_OK : EHA_ERR_NONFINITE;
+    }
+    /* forward differences over the active columns, the dynamic rows */
+    {
+        double yt[EHA_MAXSTATE], ft[EHA_MAXSTATE], fb[EHA_MAXSTATE];
+        if (!f0) {
+            rc = eval(m, &e, t, y, in, fb);
+            ++nrhs;
+            if (rc != EHA_OK) { if (n_rhs) *n_rhs = nrhs; return rc; }
+            f0 = fb;
+        }
+        memcpy(yt, y, sizeof(double) * (size_t)m->n_state);
+        for (j = 0; j < nd; ++j) {
+            double del = 1.4901161193847656e-08 * (fabs(y[j]) + m->nominal[j]);
+            yt[j] = y[j] + del;
+            rc = eval(m, &e, t, yt, in, ft);
+            ++nrhs;
+            if (rc != EHA_OK) {
+                del = -del;
+                yt[j] = y[j] + del;
+                rc = eval(m, &e, t, yt, in, ft);
+                ++nrhs;
+                if (rc != EHA_OK) { if (n_rhs) *n_rhs = nrhs; return rc; }
+            }
+            yt[j] = y[j];
+            for (i = 0; i < m->n_dyn; ++i) jac[i * ld + j] = (ft[i] - f0[i]) / del;
+        }
+        if (n_rhs) *n_rhs = nrhs;
+    }
+    return EHA_OK;
+}
+
 int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out)
 {
     eha_eval e;
@@ -556,9 +679,9 @@ int eha_model_outputs(const eha_model *m, double t, const double *y, const doubl
     if (!m || !y || !in || !out) return EHA_ERR_NULL;
     if (!m->ready) return EHA_ERR_USAGE;
     if ((rc = eval(m, &e, t, y, in, dy)) != EHA_OK) return rc;
-    for (i = 0; i < m->n_comp; ++i) {
-        const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
-        if (cl->output) cl->output(&m->comp[i], &e, y, dy, raw + m->comp[i].o0);
+    for (i = 0; i < m->n_output; ++i) {
+        const eha_inst *c = &m->comp[m->output_comp[i]];
+        m->cls[c->idx]->output(c, &e, y, dy, raw + c->o0);
     }
     for (i = 0; i < m->n_out; ++i) out[m->out_slot[i]] = raw[i];
     return EHA_OK;
@@ -594,14 +717,13 @@ int eha_model_check(const eha_model *m, const double *y)
     eha_eval e;
     int i, rc;
     if (!m || !y) return EHA_ERR_NULL;
-    for (i = 0; i < m->n_state; ++i)
-        if (!isfinite(y[i])) return EHA_ERR_NONFINITE;
+    if (!all_finite(y, m->n_state)) return EHA_ERR_NONFINITE;
     e.node_state = m->node_state;
     e.s[0] = e.s[1] = 0.0;
-    for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot[i]], &e, y);
-    for (i = 0; i < m->n_comp; ++i) {
-        const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
-        if (cl->check && (rc = cl->check(&m->comp[i], &e, y)) != EHA_OK) return rc;
+    potentials(m, &e, y);
+    for (i = 0; i < m->n_check; ++i) {
+        const eha_inst *c = &m->comp[m->check_comp[i]];
+        if ((rc = m->cls[c->idx]->check(c, &e, y)) != EHA_OK) return rc;
     }
     return EHA_OK;
 }

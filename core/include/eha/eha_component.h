@@ -67,12 +67,27 @@ typedef struct eha_eval {
     double x[EHA_MAXNODE];     /* mechanical node position [m] */
     double v[EHA_MAXNODE];     /* mechanical node velocity [m/s] */
     double f[EHA_MAXNODE];     /* net force on a mechanical node, + along + x [N] */
-    double fl[EHA_MAXNODE];    /* external load on a mechanical node, opposing + x [N] (potential phase) */
+    double fl[EHA_MAXNODE];    /* external load on a mechanical node, opposing + x [N] (init: pass 0) */
     double s[EHA_MAXNODE];     /* signal node value (inputs, servo speed ...) */
     double scr[EHA_MAXCOMP][EHA_MAXSCR];
     double p_ref;              /* low-pressure reference of the circuit (tank / accumulator) [Pa] */
     const int *node_state;     /* state index holding a node's pressure / position (-1 none) */
 } eha_eval;
+
+/* What the analytic Jacobian (eha_model_jacobian) works on: the derivatives
+ * of the node sums of eha_eval with respect to the active dynamic states
+ * (columns 0..nd-1), filled by the flows components' jacobian callbacks, and
+ * the model Jacobian jac (row-major, row length ld), into whose own state rows
+ * each component adds. A node potential's column: eha_jac_col. */
+#define EHA_JACMAX 16     /* active states of a circuit with an analytic Jacobian */
+typedef struct eha_jac {
+    int nd, ld;
+    const int *node_state;
+    double *jac;
+    double dq[EHA_MAXNODE][EHA_JACMAX];    /* d(q + qd) / dy */
+    double dvol[EHA_MAXNODE][EHA_JACMAX];  /* d vol / dy */
+    double df[EHA_MAXNODE][EHA_JACMAX];    /* d f / dy */
+} eha_jac;
 
 /* one component of a compiled circuit */
 typedef struct eha_inst {
@@ -109,6 +124,14 @@ typedef struct eha_comp_class {
     int (*check)(const eha_inst *c, const eha_eval *e, const double *y);
     /* outputs from the evaluated circuit (e after the rates phase, dy) */
     void (*output)(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out);
+    /* analytic Jacobian block (optional; e is the evaluated circuit): a flows
+     * component adds the derivatives of its node contributions to J->dq /
+     * dvol / df and of its own state derivatives to J->jac; a rates component
+     * (called after every flows component) turns the node sums' derivatives
+     * into its rows. A circuit whose components with flows or rates all have
+     * one gets the analytic Jacobian, any other finite differences. Only the
+     * dynamic rows and the active columns are asked for. */
+    void (*jacobian)(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J);
 } eha_comp_class;
 
 /* the registry: every component class (eha_components.c) */
@@ -136,14 +159,22 @@ static inline double eha_smoothstep(double z)
 /* the (positive) piston area of a bore of diameter d [m^2] */
 double eha_area(double d);
 
+/* Potential callbacks that the compiled circuit runs as plain copies, without
+ * a call, when a class names them as its potential: port 0's potential is
+ * the first state (a hydraulic port's pressure; a mechanical port's position,
+ * and its velocity the second state), or port 0's pressure is the first
+ * parameter (a fixed pressure). */
+void eha_potential_state(const eha_inst *c, eha_eval *e, const double *y);
+void eha_potential_param(const eha_inst *c, eha_eval *e, const double *y);
+
 /* a two-port element passing flow [m^3/s] from its port 0 to its port 1: the
- * node sums, its volume quadrature (its first) and scratch 0 for its output */
+ * node sums and its volume quadrature (its first), whose derivative is also
+ * its flow output */
 static inline void eha_pass_flow(const eha_inst *c, eha_eval *e, double flow, double *dy)
 {
     e->q[c->node[0]] -= flow;
     e->q[c->node[1]] += flow;
     dy[c->q0] = flow;
-    e->scr[c->idx][0] = flow;
 }
 
 /* laminar valve flow G(lambda) dp with G = G_leak + (G_max - G_leak) lambda (docs/model.md [M5]) */
@@ -152,7 +183,47 @@ static inline double eha_valve_flow(double g_max, double g_leak, double lambda, 
     return (g_leak + (g_max - g_leak) * lambda) * dp;
 }
 
-/* outputs "q" (scratch 0) and "vol" (its first quadrature) of a valve */
+/* the Jacobian column of the potential defined by state node_state[n] (a
+ * node's pressure, a mechanical node's position, a signal's value), -1 when it
+ * depends on no active state; a mechanical node's velocity is column
+ * eha_jac_col(J, n) + 1 */
+static inline int eha_jac_col(const eha_jac *J, int n)
+{
+    int k = J->node_state[n];
+    return k < J->nd ? k : -1;
+}
+
+/* J(row, col) += v where col is an active column */
+static inline void eha_jac_add(eha_jac *J, int row, int col, double v)
+{
+    if (col >= 0 && col < J->nd) J->jac[row * J->ld + col] += v;
+}
+
+/* d/d(p at node n) of a flow passed from node a to node b (eha_pass_flow) */
+static inline void eha_jac_pass(eha_jac *J, int a, int b, int n, double dflow)
+{
+    int k = eha_jac_col(J, n);
+    if (k < 0) return;
+    J->dq[a][k] -= dflow;
+    J->dq[b][k] += dflow;
+}
+
+/* derivative of eha_smoothstep */
+static inline double eha_smoothstep_d(double z)
+{
+    if (z <= 0.0 || z >= 1.0) return 0.0;
+    return 30.0 * z * z * (z - 1.0) * (z - 1.0);
+}
+
+/* Jacobian of a two-port element whose flow from port 0 to port 1 depends on
+ * dp = p0 - p1 with slope dflow_ddp */
+static inline void eha_jac_pass_dp(eha_jac *J, const eha_inst *c, double dflow_ddp)
+{
+    eha_jac_pass(J, c->node[0], c->node[1], c->node[0], dflow_ddp);
+    eha_jac_pass(J, c->node[0], c->node[1], c->node[1], -dflow_ddp);
+}
+
+/* outputs "q" (its first quadrature's derivative) and "vol" (that quadrature) of a valve */
 void eha_flow_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out);
 
 #ifdef __cplusplus
