@@ -131,3 +131,16 @@ def test_robustness_set_and_monte_carlo_per_circuit(case):
     else:
         assert set(bench.MC_CIRCUIT_DISTS.get(circuit, [])) <= set(dists)
     assert len(dists) >= 5
+
+
+def test_valve_circuit_energy_is_what_its_supply_delivers():
+    # no pump: the C batch's energy metric is the supply's int Q_s p_s dt (the result's
+    # energy_supply column), and the pump's hydraulic_energy is not defined (NaN)
+    from ehalab import studies
+
+    r = studies.sweep("valve-cylinder-step", "pid", [("sensor.seed", [1])], executor="serial",
+                      progress=False)
+    row = r.df.iloc[0]
+    e = np.asarray(ehalab.simulate("valve-cylinder-step", "pid")["energy_supply"])
+    assert row["energy_pump"] == pytest.approx(e[-1] - e[0], rel=1e-9)
+    assert row["energy_pump"] > 0 and np.isnan(row["hydraulic_energy"])
