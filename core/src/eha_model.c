@@ -1,5 +1,6 @@
 /* eha_model.c - the compiled circuit: netlist compilation, parameter table,
- * and the right-hand side as three passes over the components
+ * the right-hand side as lists flattened at compile time (potentials, then
+ * flows and rates) and its Jacobian from the components' blocks
  * (eha_model.h, eha_component.h, docs/circuits.md). */
 #include "eha/eha_model.h"
 
@@ -293,7 +294,7 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
     /* the right-hand side flattened: potentials; flows, then rates */
     m->n_pot = m->n_op = m->n_check = m->n_output = 0;
     m->n_pstate = m->n_mstate = m->n_pparam = 0;
-    for (pass = 0; pass < 3; ++pass)
+    for (pass = 0; pass < 3; ++pass) {
         for (i = 0; i < m->n_comp; ++i) {
             const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
             const eha_inst *c = &m->comp[i];
@@ -310,15 +311,21 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
                 m->pot_comp[m->n_pot] = (unsigned char)i;
                 m->pot_fn[m->n_pot++] = cl->potential;
             } else if (pass > 0 && (pass == 1 ? cl->flows : cl->rates)) {
-                m->op_comp[m->n_op] = (unsigned char)i;
-                m->op_fn[m->n_op++] = pass == 1 ? cl->flows : cl->rates;
+                m->op[m->n_op].comp = (int)(i * (int)sizeof(eha_inst));
+                m->op[m->n_op++].fn = pass == 1 ? cl->flows : cl->rates;
             }
         }
+        if (pass == 1) m->n_flowop = m->n_op; /* the flows end here */
+    }
     for (i = 0; i < m->n_comp; ++i) {
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
         m->cls[i] = cl;
         if (cl->check) m->check_comp[m->n_check++] = (unsigned char)i;
-        if (cl->output) m->output_comp[m->n_output++] = (unsigned char)i;
+        if (cl->output) {
+            m->outop[m->n_output].fn = cl->output;
+            m->outop[m->n_output].comp = (int)(i * (int)sizeof(eha_inst));
+            m->outop[m->n_output++].o0 = m->comp[i].o0;
+        }
     }
     /* the Jacobian blocks: flows-only components first, then those with rates */
     m->jac_analytic = 1;
@@ -485,6 +492,7 @@ int eha_model_set_params(eha_model *m, const double *p, int n, int *bad)
         }
         if (c->active > 0 && c->s0 + c->active > m->n_active) m->n_active = c->s0 + c->active;
     }
+    for (i = 0; i < m->n_pparam; ++i) m->pparam_val[i] = m->comp[m->pparam_comp[i]].p[0];
     m->ready = 1;
     return EHA_OK;
 }
@@ -560,7 +568,7 @@ static inline void potentials(const eha_model *m, eha_eval *e, const double *y)
         e->x[m->mstate_node[i]] = y[m->mstate_src[i]];
         e->v[m->mstate_node[i]] = y[m->mstate_src[i] + 1];
     }
-    for (i = 0; i < m->n_pparam; ++i) e->p[m->pparam_node[i]] = m->comp[m->pparam_comp[i]].p[0];
+    for (i = 0; i < m->n_pparam; ++i) e->p[m->pparam_node[i]] = m->pparam_val[i];
     for (i = 0; i < m->n_pot; ++i) m->pot_fn[i](&m->comp[m->pot_comp[i]], e, y);
 }
 
@@ -589,7 +597,10 @@ static inline int all_finite(const double *x, int n)
     return acc == 0.0;
 }
 
-static inline int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+/* the circuit at (t, y, in) through its first nop calls of the flows+rates
+ * list (n_op: all; n_flowop: the node sums only) */
+static inline int eval_n(const eha_model *m, eha_eval *e, double t, const double *y, const double *in,
+                         double *dy, int nop)
 {
     int i, rc;
     e->t = t;
@@ -598,9 +609,16 @@ static inline int eval(const eha_model *m, eha_eval *e, double t, const double *
     e->s[0] = in[EHA_IN_U];
     e->s[1] = in[EHA_IN_F];
     potentials(m, e, y);
-    for (i = 0; i < m->n_op; ++i)
-        if ((rc = m->op_fn[i](&m->comp[m->op_comp[i]], e, y, dy)) != EHA_OK) return rc;
+    for (i = 0; i < nop; ++i) {
+        const struct eha_op *o = &m->op[i];
+        if ((rc = o->fn((const eha_inst *)((const char *)m->comp + o->comp), e, y, dy)) != EHA_OK) return rc;
+    }
     return EHA_OK;
+}
+
+static inline int eval(const eha_model *m, eha_eval *e, double t, const double *y, const double *in, double *dy)
+{
+    return eval_n(m, e, t, y, in, dy, m->n_op);
 }
 
 int eha_model_rhs(const eha_model *m, double t, const double *y, const double *in, double *dy)
@@ -625,7 +643,7 @@ int eha_model_jacobian(const eha_model *m, double t, const double *y, const doub
     memset(jac, 0, sizeof(double) * (size_t)(m->n_state * ld));
     if (m->jac_analytic && nd <= EHA_JACMAX) {
         eha_jac J;
-        rc = eval(m, &e, t, y, in, dy);
+        rc = eval_n(m, &e, t, y, in, dy, m->n_flowop); /* the node sums the blocks need */
         if (n_rhs) *n_rhs = 1;
         if (rc != EHA_OK) return rc;
         J.nd = nd;
@@ -671,18 +689,26 @@ int eha_model_jacobian(const eha_model *m, double t, const double *y, const doub
     return EHA_OK;
 }
 
-int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out)
+int eha_model_outputs_raw(const eha_model *m, double t, const double *y, const double *in, double *raw)
 {
     eha_eval e;
-    double dy[EHA_MAXSTATE], raw[EHA_MAXOUT];
+    double dy[EHA_MAXSTATE];
     int i, rc;
-    if (!m || !y || !in || !out) return EHA_ERR_NULL;
+    if (!m || !y || !in || !raw) return EHA_ERR_NULL;
     if (!m->ready) return EHA_ERR_USAGE;
     if ((rc = eval(m, &e, t, y, in, dy)) != EHA_OK) return rc;
     for (i = 0; i < m->n_output; ++i) {
-        const eha_inst *c = &m->comp[m->output_comp[i]];
-        m->cls[c->idx]->output(c, &e, y, dy, raw + c->o0);
+        const struct eha_outop *o = &m->outop[i];
+        o->fn((const eha_inst *)((const char *)m->comp + o->comp), &e, y, dy, raw + o->o0);
     }
+    return EHA_OK;
+}
+
+int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out)
+{
+    double raw[EHA_MAXOUT];
+    int i, rc;
+    if ((rc = eha_model_outputs_raw(m, t, y, in, out ? raw : NULL)) != EHA_OK) return rc;
     for (i = 0; i < m->n_out; ++i) out[m->out_slot[i]] = raw[i];
     return EHA_OK;
 }
