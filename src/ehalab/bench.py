@@ -184,6 +184,9 @@ MC_DISTS = [
     "plant.pump.volumetric_efficiency=uniform(0.90,0.98)",
     "plant.cylinder.coulomb_friction=uniform(0N,100N)",
     "plant.servo.time_constant=uniform(0s,5ms)",
+    # real POCVs (docs/model.md [M5a']); the paper's fixed pilot (0) is another model,
+    # checked by the claims' range ends, not drawn here
+    "plant.pocv.pilot_ratio=uniform(2,5)",
 ]
 
 #: what the Monte Carlo draws on another circuit: MC_DISTS' keys that the circuit has, plus
