@@ -53,12 +53,24 @@ typedef struct eha_model {
     char state_name[EHA_MAXSTATE][EHA_NAMELEN];
     const eha_var_desc *out_desc[EHA_MAXOUT];
     int out_slot[EHA_MAXOUT];           /* column of each component output (o0 + k order) */
-    /* the right-hand side's three passes: components with that callback, in order */
-    int n_pot, n_flow, n_rate;
-    unsigned char pot[EHA_MAXCOMP], flow[EHA_MAXCOMP], rate[EHA_MAXCOMP];
+    /* the right-hand side, flattened at compile time: the potential
+     * callbacks, then the flows and the rates callbacks in one list (rates
+     * after every flows), each with its component */
+    int n_pot, n_op, n_check, n_output;
+    /* potentials run as copies (eha_potential_state / _param): hydraulic
+     * node <- state, mechanical node <- two states, node <- parameter 0 */
+    int n_pstate, n_mstate, n_pparam;
+    unsigned char pstate_node[EHA_MAXCOMP], mstate_node[EHA_MAXCOMP], pparam_node[EHA_MAXCOMP];
+    unsigned char pstate_src[EHA_MAXCOMP], mstate_src[EHA_MAXCOMP], pparam_comp[EHA_MAXCOMP];
+    unsigned char pot_comp[EHA_MAXCOMP], op_comp[2 * EHA_MAXCOMP];
+    unsigned char check_comp[EHA_MAXCOMP], output_comp[EHA_MAXCOMP];
     void (*pot_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *);
-    int (*flow_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
-    int (*rate_fn[EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
+    int (*op_fn[2 * EHA_MAXCOMP])(const eha_inst *, eha_eval *, const double *, double *);
+    const eha_comp_class *cls[EHA_MAXCOMP];   /* each component's class */
+    /* the analytic Jacobian: 1 when every component with flows or rates has a
+     * block; the blocks in call order (flows-only components first) */
+    int jac_analytic, n_jac;
+    unsigned char jac_comp[EHA_MAXCOMP];
     char out_name[EHA_MAXOUT][EHA_NAMELEN];
 } eha_model;
 
@@ -91,6 +103,16 @@ int eha_model_param_index(const eha_model *m, const char *key);
 /* dy/dt = f(t, y, in); in[EHA_IN_U] actuator command, in[EHA_IN_F] external
  * force [N]. EHA_ERR_STATE when the state leaves the model's domain. */
 int eha_model_rhs(const eha_model *m, double t, const double *y, const double *in, double *dy);
+/* Jacobian of the right-hand side with respect to the active dynamic states:
+ * jac[i * ld + j] = d dy_i / d y_j for the dynamic rows i < n_dyn and the
+ * active columns j < n_active, every other entry of the n_state x ld array 0
+ * (ld >= n_active). Analytic from the components' blocks when every component
+ * of the circuit has one (eha_component.h), else forward differences
+ * (backward where the forward point leaves the domain) around f0 = the rhs at
+ * (t, y) (NULL: computed here). *n_rhs (may be NULL): right-hand sides it
+ * evaluated. */
+int eha_model_jacobian(const eha_model *m, double t, const double *y, const double *in,
+                       const double *f0, double *jac, int ld, int *n_rhs);
 /* outputs at (t, y, in) into out[n_out] */
 int eha_model_outputs(const eha_model *m, double t, const double *y, const double *in, double *out);
 /* initial state at t0 for the inputs in */
