@@ -280,8 +280,7 @@ static inline void lu_solve(int ld, double a[][ld], const double *dinv, const in
  * ODEs II, IV.9): T_j1 = n_j substeps of y_{i+1} = y_i + (I - hJ)^-1 h f(t_i, y_i)
  * (+ h^2 T for the explicit time dependence), T_{j,k+1} = T_{j,k} + (T_{j,k} -
  * T_{j-1,k}) / (n_j / n_{j-k} - 1). T_44 is of order 4, T_44 - T_43 estimates
- * the error. One Jacobian per step, four small LU factorisations (kept
- * while neither J nor h changes). */
+ * the error. One Jacobian per step, four small LU factorisations. */
 #define EX_K 4
 #ifndef EX_JAC_REUSE
 #define EX_JAC_REUSE 4
@@ -289,7 +288,6 @@ static inline void lu_solve(int ld, double a[][ld], const double *dinv, const in
 #ifndef EX_LIN
 #define EX_LIN 1000.0
 #endif
-#define EX_KEEP_H 1.2
 /* 1 / (n_k / n_m - 1) = (m + 1) / (k - m) for the harmonic sequence (0-based
  * k > m): the tableau multiplies instead of divides */
 static const double ex_inv[EX_K][EX_K] = {
@@ -325,9 +323,9 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
 {
     double jac[N][ND], f0[N], f1[N], ft[N], yt[N], yn[N], tt[N], er[N];
     double tab[EX_K][ND], qrow[EX_K][N];
-    double wa[EX_K][ND][ND], wd[EX_K][ND]; /* W factors of the rows (row 1's: the error filter) */
-    int wp[EX_K][ND];
-    double t = t0, h = first_step(s, t1 - t0), h_full, h_w = 0.0; /* h_w: the factors' step */
+    double wa[2][ND][ND], wd[2][ND]; /* W factors: row 1 (kept for the error filter), rows 2..4 */
+    int wp[2][ND];
+    double t = t0, h = first_step(s, t1 - t0), h_full;
     long nst = 0;
     int i, j, k, rc, have_f0 = 0, jac_age = EX_JAC_REUSE, rejected = 0, nd = active_dim(c->m);
     int reuse = EX_JAC_REUSE, calm = 0, stale = 0;
@@ -349,7 +347,6 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
          * Jacobian-validity test below guarding stability */
         if (jac_age >= reuse || rejected) {
             jac_age = 0;
-            h_w = 0.0;
             if ((rc = jacobian(s, c, t, y, f0, tdep, jac, tt)) != EHA_OK) return fail(s, rc, t, y);
         }
         ++jac_age;
@@ -361,7 +358,7 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
             for (k = 0; k < EX_K && rc == EHA_OK; ++k) {
                 int nsub = k + 1, m;
                 double hs = h / (double)nsub, hs2 = hs * hs;
-                if (h != h_w && (rc = w_factor(ND, wa[k], wd[k], wp[k], jac, hs, nd)) != EHA_OK) break;
+                if ((rc = w_factor(ND, wa[k > 0], wd[k > 0], wp[k > 0], jac, hs, nd)) != EHA_OK) break;
                 memcpy(yt, y, ND * sizeof yt[0]);
                 for (m = 0; m < nsub; ++m) {
                     const double *fm = f0;
@@ -375,7 +372,7 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
                     for (i = 0; i < ND; ++i) er[i] = hs * fm[i] + hs2 * tt[i];
                     /* any fixed matrix keeps the h-expansion, so the rows
                      * without feedback (inactive servo states) are explicit */
-                    lu_solve(ND, wa[k], wd[k], wp[k], er, nd);
+                    lu_solve(ND, wa[k > 0], wd[k > 0], wp[k > 0], er, nd);
                     for (i = 0; i < ND; ++i) yt[i] += er[i];
                 }
                 if (rc != EHA_OK) break;
@@ -387,7 +384,6 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
                     for (i = 0; i < ND; ++i) tab[m][i] = tab[m + 1][i] + (tab[m + 1][i] - tab[m][i]) * r;
                 }
             }
-            h_w = rc == EHA_OK ? h : 0.0;
             if (rc == EHA_OK) {
                 for (i = 0; i < ND; ++i) er[i] = tab[0][i] - tab[1][i];
                 /* Shampine's filter: the estimate through (I - hJ)^-1 (row 1's
@@ -458,10 +454,6 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
         if ((rc = check_state(c->m, y)) != EHA_OK) return fail(s, rc, t, y);
         fac = err > 0.0 ? ex_fac(err) : 4.0;
         if (fac > 4.0) fac = 4.0;
-        /* while J is kept, a step that would grow by at most EX_KEEP_H keeps
-         * h instead, and with it the four W factors (RADAU5's rule): the
-         * factorisations are about a sixth of the solver's work */
-        if (jac_age < reuse && fac >= 1.0 && fac <= EX_KEEP_H) fac = 1.0;
         if (!last || fac < 1.0) h *= fac;
         /* a last step cut short to land on t1 says little about the next
          * sample: carry the longer of its proposal and the uncut step */
