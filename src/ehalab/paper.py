@@ -704,9 +704,10 @@ CLAIMS: list[Claim] = [
           _m_c3_afsmc, "{value:.2f} mm", "AFSMC max |e| for t >= 10 s (second period) <= 1 mm",
           lambda m: m["value"] <= 1.0,
           note="Calibrated on the servo lag only: 0.44-0.48 mm for a lag up to 4 ms, then a "
-               "cliff (1.07 mm at 5 ms; it holds below 4.9 ms). With the paper's fixed-pilot "
-               "POCV (pilot_ratio = 0) it is 0.68 mm, 0.98 mm at 5 ms.",
-          status="calibrated", ranges=_cal(SINE, time_constant=(0.0, 0.0049))),
+               "cliff (0.79 mm at 4.5 ms, 0.98 mm at 4.9 ms with a converged solver, 1.07 mm "
+               "at 5 ms); the interval checked ends at 4.5 ms, clear of the solver's error at "
+               "the cliff. With the paper's fixed-pilot POCV (pilot_ratio = 0) it is 0.68 mm.",
+          status="calibrated", ranges=_cal(SINE, time_constant=(0.0, 0.0045))),
     Claim("c3-afsmc-initial", C3, "12",
           "at the initial stage, the piston can track the reference with great accuracy",
           "accurate from the start", _m_c3_afsmc_initial,
