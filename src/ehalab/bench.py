@@ -114,6 +114,9 @@ TUNED: dict[str, dict[str, float]] = {
 
 #: the SMC family's nominal model (the third-order x(3) = f + g_n u) and what it reads
 SMC = {"model": "third-order", "needs": ("x", "v", "a")}
+#: the pressure-feedback controllers' nominal model (the pump's flow drives the hydraulic
+#: force) and what they read
+PUMP_FORCE = {"model": "pump-force", "needs": ("x", "v", "p1", "p2")}
 
 #: the league's controllers, in one place: a new one is one line here (and its
 #: search space in TUNING["params"] if it is tuned)
@@ -128,11 +131,9 @@ CONTROLLERS: list[Entry] = [
     Entry("adrc", "adrc", "linear ADRC, first-order ESO", _k("adrc", **TUNED["adrc"]),
           model="velocity"),
     Entry("arc", "arc", "backstepping adaptive robust control (Yao), pressure feedback",
-          _k("arc", **TUNED["arc"]), position_only=None, model="pump-force",
-          needs=("x", "v", "p1", "p2")),
+          _k("arc", **TUNED["arc"]), position_only=None, **PUMP_FORCE),
     Entry("mpc", "mpc", "linear MPC, condensed QP by FISTA, pressure feedback",
-          _k("mpc", **TUNED["mpc"]), position_only=None, model="pump-force",
-          needs=("x", "v", "p1", "p2")),
+          _k("mpc", **TUNED["mpc"]), position_only=None, **PUMP_FORCE),
     Entry("asmc-paper", "asmc", "the paper's ASMC (sign law, eta = 1.5 rad/s)",
           position_only=_k("asmc", sensing=1.0), paper=True, **SMC),
     Entry("asmc-bl", "asmc", "ASMC with a boundary layer",

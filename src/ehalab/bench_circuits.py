@@ -36,6 +36,8 @@ import math
 from dataclasses import dataclass
 from functools import cache
 
+from .scenario import _areas, _load_at_start, load_scenario, schema
+
 __all__ = ["Nominal", "MODELS", "NOMINAL_KEYS", "PAPER_CIRCUIT", "actuator", "nominal_model",
            "not_applicable", "circuit_overrides", "command_power"]
 
@@ -121,23 +123,14 @@ def actuator(circuit) -> str:
                      "knows pump- and valve-controlled actuators")
 
 
-def _load_at_start(v: dict) -> float:
-    from .scenario import _load_at_start as f
-
-    return f(v)
-
-
 def _paper_k_v() -> float:
-    from .scenario import load_scenario
-
     return _pump(load_scenario("eha-paper-openloop"))[0]
 
 
 def _pump(sc) -> tuple[float, float, float, float, float, str]:
     """k_v, g_n, g_f, A_a, A_b of a pump circuit at mid-stroke."""
     v = sc.values
-    ap = 0.25 * math.pi * v["plant.cylinder.piston_diameter"] ** 2
-    ar = ap - 0.25 * math.pi * v["plant.cylinder.rod_diameter"] ** 2
+    ap, ar = _areas(v)
     beta, m = v["plant.fluid.bulk_modulus"], v["plant.load.mass"]
     length = v["plant.cylinder.stroke"]
     x = 0.5 * length
@@ -161,8 +154,7 @@ def _valve(sc) -> tuple[float, float, float, float, str]:
     """k_v, g_n, A_p, A_r of the valve circuit, extending from rest at mid-stroke under the
     load at t0, at the null-point pressures (flow continuity Q_A/A_p = Q_B/A_r)."""
     v = sc.values
-    ap = 0.25 * math.pi * v["plant.cylinder.piston_diameter"] ** 2
-    ar = ap - 0.25 * math.pi * v["plant.cylinder.rod_diameter"] ** 2
+    ap, ar = _areas(v)
     beta, m = v["plant.fluid.bulk_modulus"], v["plant.load.mass"]
     length = v["plant.cylinder.stroke"]
     x = 0.5 * length
@@ -202,8 +194,6 @@ def nominal_model(case: str) -> Nominal:
         valve) at mid-stroke; for the paper circuit this is the controllers' defaults
         (docs/controllers.md, section 1) at the scenario's mass.
     """
-    from .scenario import load_scenario
-
     sc = load_scenario(case)
     circ = sc.circuit
     kind = actuator(circ)
@@ -266,8 +256,6 @@ def circuit_overrides(entry, case: str, settings: dict) -> dict:
     nm = nominal_model(case)
     if nm.circuit == PAPER_CIRCUIT:
         return {}
-    from .scenario import schema
-
     pre = f"controller.{entry.builtin}."
     out: dict = {}
     for key, k in schema(PAPER_CIRCUIT).items():

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, load_scenario
+from .scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, _areas, load_scenario
 from .units import UnitError, to_si
 
 __all__ = ["linearize", "operating_point", "OperatingPoint", "HydraulicMode", "hydraulic_mode",
@@ -509,8 +509,7 @@ def hand_frequency(scenario: str | Scenario | dict, op: OperatingPoint) -> tuple
         return math.nan, f"no hand value for the {sc.circuit.name} circuit"
     v = sc.values
     x = op.state["x"]
-    ap = math.pi / 4 * v["plant.cylinder.piston_diameter"] ** 2
-    ar = ap - math.pi / 4 * v["plant.cylinder.rod_diameter"] ** 2
+    ap, ar = _areas(v)
     v1 = v["plant.cylinder.dead_volume_cap"] + ap * x
     v2 = v["plant.cylinder.dead_volume_rod"] + ar * (v["plant.cylinder.stroke"] - x)
     k = v["plant.fluid.bulk_modulus"] / v["plant.load.mass"]
