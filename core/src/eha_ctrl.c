@@ -112,6 +112,8 @@ eha_real eha_ctrl_sat(eha_ctrl *c, eha_real v, eha_real umax)
     return v;
 }
 
+int eha_ctrl_is_integer(eha_real v) { return (eha_real)lround((double)v) == v; }
+
 /* Cascade y1' = (r - y1)/tau, y2' = (y1 - y2)/tau, y3' = (y2 - y3)/tau, r held
  * over the sample (ZOH), discretised exactly (Jordan chain): with
  * d_i = y_i - r and q = dt/tau, d(t+dt) = e^-q [d1, d2 + q d1,

@@ -94,15 +94,13 @@ int eha_mpc_params(const eha_param_desc **table, int *n)
     return EHA_OK;
 }
 
-static int is_int(eha_real v) { return (eha_real)lround((double)v) == v; }
-
 int eha_mpc_check(const eha_ctrl *c, int *bad)
 {
     if (bad) *bad = -1;
     if (!c) return EHA_ERR_NULL;
-    if (!is_int(c->p[P_HORIZON])) { if (bad) *bad = P_HORIZON; return EHA_ERR_PARAM; }
-    if (!is_int(c->p[P_ITER])) { if (bad) *bad = P_ITER; return EHA_ERR_PARAM; }
-    if (!is_int(c->p[P_PREVIEW])) { if (bad) *bad = P_PREVIEW; return EHA_ERR_PARAM; }
+    if (!eha_ctrl_is_integer(c->p[P_HORIZON])) { if (bad) *bad = P_HORIZON; return EHA_ERR_PARAM; }
+    if (!eha_ctrl_is_integer(c->p[P_ITER])) { if (bad) *bad = P_ITER; return EHA_ERR_PARAM; }
+    if (!eha_ctrl_is_integer(c->p[P_PREVIEW])) { if (bad) *bad = P_PREVIEW; return EHA_ERR_PARAM; }
     if (!(c->p[P_AR] <= c->p[P_AP])) { if (bad) *bad = P_AR; return EHA_ERR_PARAM; }
     /* an all-zero cost leaves no QP to solve */
     if (!(c->p[P_WX] > 0 || c->p[P_WDU] > 0 || c->p[P_WU] > 0)) { if (bad) *bad = P_WX; return EHA_ERR_PARAM; }

@@ -166,8 +166,6 @@ int eha_smc_params(int type, const eha_param_desc **table, int *n)
     }
 }
 
-static int is_integer(eha_real v) { return (eha_real)lround((double)v) == v; }
-
 /* Cross-parameter checks (each value is already inside its table range). */
 int eha_smc_check(const eha_ctrl *c, int *bad)
 {
@@ -179,22 +177,22 @@ int eha_smc_check(const eha_ctrl *c, int *bad)
     p = c->p;
     t = c->type;
     if (t == EHA_CTRL_SMC) {
-        if (!is_integer(p[S_SENSING])) BAD(S_SENSING);
+        if (!eha_ctrl_is_integer(p[S_SENSING])) BAD(S_SENSING);
         return EHA_OK;
     }
     if (t == EHA_CTRL_ASMC) {
-        if (!is_integer(p[A_SENSING])) BAD(A_SENSING);
-        if (!is_integer(p[A_HARM])) BAD(A_HARM);
-        if (!is_integer(p[A_FREEZE])) BAD(A_FREEZE);
+        if (!eha_ctrl_is_integer(p[A_SENSING])) BAD(A_SENSING);
+        if (!eha_ctrl_is_integer(p[A_HARM])) BAD(A_HARM);
+        if (!eha_ctrl_is_integer(p[A_FREEZE])) BAD(A_FREEZE);
         /* highest harmonic below the Nyquist frequency of the sample rate */
         if (p[A_HARM] > 0 && p[A_HARM] / p[A_PERIOD] >= (eha_real)0.5 / c->dt) BAD(A_HARM);
         if (p[A_AMAX] > 0 && fabs((double)p[A_A0]) > (double)p[A_AMAX]) BAD(A_A0);
         return EHA_OK;
     }
     if (t == EHA_CTRL_AFSMC) {
-        if (!is_integer(p[F_SENSING])) BAD(F_SENSING);
-        if (!is_integer(p[F_HARM])) BAD(F_HARM);
-        if (!is_integer(p[F_FREEZE])) BAD(F_FREEZE);
+        if (!eha_ctrl_is_integer(p[F_SENSING])) BAD(F_SENSING);
+        if (!eha_ctrl_is_integer(p[F_HARM])) BAD(F_HARM);
+        if (!eha_ctrl_is_integer(p[F_FREEZE])) BAD(F_FREEZE);
         if (p[F_HARM] > 0 && p[F_HARM] / p[F_PERIOD] >= (eha_real)0.5 / c->dt) BAD(F_HARM);
         if (p[F_AMAX] > 0 && fabs((double)p[F_A0]) > (double)p[F_AMAX]) BAD(F_A0);
         if (!(p[F_B1] < (eha_real)1)) BAD(F_B1);

@@ -125,6 +125,8 @@ int eha_openloop_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
 /* ---- building blocks shared by the controllers (eha_ctrl.c) ---- */
 /* Saturate v to [-umax, umax], recording u_raw and the saturated flag in c->out. */
 eha_real eha_ctrl_sat(eha_ctrl *c, eha_real v, eha_real umax);
+/* 1 when a parameter that counts something (harmonics, a switch, a horizon) is a whole number. */
+int eha_ctrl_is_integer(eha_real v);
 /* Third-order reference prefilter 1/(tau s + 1)^3 with the reference held over
  * the sample, discretised exactly; y[3] is its state (set all three to the
  * first measured position to start at rest there). Writes the filtered
