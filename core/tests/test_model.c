@@ -151,6 +151,44 @@ static void test_jacobian(void)
     CHECK(eha_model_jacobian(&m, 0.0, y, in, NULL, jac, nd, &n) == EHA_ERR_STATE);
 }
 
+/* external tables of any length: linear and zero-order hold, against the
+ * hand values of a ramp sampled at 1 ms (value k at t = k ms) */
+static void test_table_signals(void)
+{
+    static double t[5000], v[5000];
+    eha_signal s;
+    double r[4];
+    long k;
+    for (k = 0; k < 5000; ++k) { t[k] = 0.001 * (double)k; v[k] = (double)k; }
+    memset(&s, 0, sizeof s);
+    s.kind = EHA_SIG_TABLE;
+    s.xt = t; s.xv = v; s.xn = 5000;
+    CHECKF(eha_signal_check(&s) == EHA_OK, "external table ok");
+    CHECKF(fabs(eha_signal_value(&s, 1.2345) - 1234.5) < 1e-9, "linear between samples");
+    CHECKF(eha_signal_value(&s, -1.0) == 0.0 && eha_signal_value(&s, 9.0) == 4999.0, "held outside");
+    eha_signal_eval(&s, 2.0005, r);
+    CHECKF(fabs(r[1] - 1000.0) < 1e-6, "slope of the table");
+    s.kind = EHA_SIG_HOLD;
+    CHECKF(eha_signal_value(&s, 1.2345) == 1234.0, "hold between samples");
+    CHECKF(eha_signal_value(&s, 3 * 0.1 - 1e-13) == 300.0, "a sample time a rounding short counts");
+    CHECKF(eha_signal_value(&s, 0.0) == 0.0 && eha_signal_value(&s, 100.0) == 4999.0, "hold ends");
+    for (k = 0; k < 5000; ++k)
+        if (eha_signal_value(&s, 0.0 + (double)k * 0.001) != (double)k) break;
+    CHECKF(k == 5000, "every control sample t_k = k ts picks sample k (first miss %ld)", k);
+    t[10] = t[9];
+    CHECKF(eha_signal_check(&s) == EHA_ERR_PARAM, "non-increasing external times rejected");
+    t[10] = 0.010;
+    v[7] = NAN;
+    CHECKF(eha_signal_check(&s) == EHA_ERR_NONFINITE, "NaN in an external table rejected");
+    v[7] = 7.0;
+    s.xv = NULL;
+    CHECKF(eha_signal_check(&s) == EHA_ERR_NULL, "missing external values rejected");
+    memset(&s, 0, sizeof s);
+    s.kind = EHA_SIG_HOLD;
+    s.n = 2; s.t[0] = 0.0; s.v[0] = 1.0; s.t[1] = 1.0; s.v[1] = 2.0;
+    CHECKF(eha_signal_value(&s, 0.99) == 1.0 && eha_signal_value(&s, 1.0) == 2.0, "inline hold");
+}
+
 static void test_signals(void)
 {
     eha_signal s;
@@ -174,6 +212,7 @@ static void test_signals(void)
     CHECKF(fabs(r[3] + 2.0 * M_PI * M_PI * M_PI * cos(M_PI * 0.3)) < 1e-11, "sine third derivative");
     s.kind = 9;
     CHECKF(eha_signal_check(&s) == EHA_ERR_PARAM, "bad kind rejected");
+    test_table_signals();
 }
 
 static void test_solvers_land_exactly(void)

@@ -251,14 +251,16 @@ def ctrl_table(name: str) -> tuple[Row, ...]:
 
 
 SIG_KINDS = {"const": 0, "steps": 1, "sine": 2, "table": 3}
-MAXPTS = 64
+SIG_HOLD = 4  # a table with zero-order hold (key ``*.interp = "hold"``)
+MAXPTS = 64  # points held inside the struct; longer tables point at caller-owned arrays
 
 
 class Signal(C.Structure):
     """Mirror of ``eha_signal`` (core/include/eha/eha_signal.h)."""
 
     _fields_ = [("kind", _i), ("n", _i), ("offset", _d), ("amplitude", _d), ("frequency", _d),
-                ("phase", _d), ("t0", _d), ("t", _d * MAXPTS), ("v", _d * MAXPTS)]
+                ("phase", _d), ("t0", _d), ("t", _d * MAXPTS), ("v", _d * MAXPTS),
+                ("xt", _dp), ("xv", _dp), ("xn", C.c_long)]
 
 
 class Meas(C.Structure):

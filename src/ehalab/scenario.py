@@ -99,6 +99,16 @@ def _signal_keys(prefix: str, unit: str, what: str) -> list[Key]:
         Key(f"{prefix}.values", unit, [], None, None,
             f"{what}: values from each switching time on (steps) or at each breakpoint (table)",
             "list"),
+        Key(f"{prefix}.interp", "", "linear", None, None,
+            f"{what}: a table's interpolation: linear | hold (zero-order hold, a recorded "
+            "sampled signal)", "str", ("linear", "hold")),
+        Key(f"{prefix}.file", "", "", None, None,
+            f"{what}: a table of any length from a data file (CSV / Parquet, units from "
+            "its metadata; relative to the scenario file) instead of times/values", "str"),
+        Key(f"{prefix}.column", "", "", None, None,
+            f"{what}: the file's column (a result column name, in SI or with its unit in "
+            "the metadata; default: u for the command, f_ext for the load, x_ref for the "
+            "reference)", "str"),
     ]
 
 
@@ -311,9 +321,14 @@ class Scenario:
     values: dict[str, Any]
     source: str = ""
     raw: dict[str, Any] = field(default_factory=dict)
+    #: signal prefix -> (times, values) of a table of any length (from ``*.file`` or
+    #: :meth:`with_table`), in SI; held by the scenario while the C core points at it
+    tables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, repr=False,
+                                                             compare=False)
 
     @classmethod
-    def from_dict(cls, data: dict, source: str = "<dict>") -> Scenario:
+    def from_dict(cls, data: dict, source: str = "<dict>",
+                  tables: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> Scenario:
         """Build and validate a scenario from a nested or flat dict.
 
         Parameters
@@ -322,6 +337,9 @@ class Scenario:
             Nested tables (as read from TOML) or dotted keys.
         source : str
             Label used in messages.
+        tables : dict, optional
+            Signal prefix -> (times, values) of tables of any length held in memory
+            (:meth:`with_table`); a ``*.file`` key replaces its signal's.
         """
         flat = _flatten(data, source=source)
         circ = _circuit_of(flat.get("circuit", DEFAULT_CIRCUIT), source)
@@ -336,6 +354,7 @@ class Scenario:
             vals[key] = _convert(sch[key], value)
         sc = cls(vals, source, dict(flat))
         sc._circuit = circ
+        sc.tables = dict(tables or {})
         sc._finish()
         return sc
 
@@ -374,7 +393,39 @@ class Scenario:
                                     f"{len(lst) - 1})")
             lst[i] = val
             raw[name] = lst
-        return Scenario.from_dict(raw, self.source)
+        return Scenario.from_dict(raw, self.source, self._memory_tables())
+
+    def _memory_tables(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """The tables held in memory (:meth:`with_table`), not read from a ``*.file`` key."""
+        return {sig: tab for sig, tab in self.tables.items() if not self.values[f"{sig}.file"]}
+
+    def with_table(self, prefix: str, times, values, interp: str = "hold") -> Scenario:
+        """A copy whose ``prefix`` signal is a table of any length (a recorded command or load).
+
+        Parameters
+        ----------
+        prefix : str
+            ``command``, ``load`` or ``reference``.
+        times, values : array_like
+            Increasing sample times [s] and the values in the signal's SI unit.
+        interp : str
+            ``hold`` (zero-order hold, the default for a recording) or ``linear``.
+
+        Returns
+        -------
+        Scenario
+            The copy (``prefix.kind = "table"``, ``prefix.interp`` set).
+        """
+        if prefix not in ("reference", "load", "command"):
+            raise ScenarioError(f"with_table: {prefix!r} is not reference, load or command")
+        t = np.ascontiguousarray(times, dtype=float)
+        v = np.ascontiguousarray(values, dtype=float)
+        _check_table(prefix, t, v, "with_table")
+        raw = {k: x for k, x in self.raw.items()
+               if k not in (f"{prefix}.file", f"{prefix}.column", f"{prefix}.times",
+                            f"{prefix}.values")}
+        raw.update({f"{prefix}.kind": "table", f"{prefix}.interp": interp})
+        return Scenario.from_dict(raw, self.source, {**self._memory_tables(), prefix: (t, v)})
 
     def _finish(self) -> None:
         v = self.values
@@ -426,12 +477,14 @@ class Scenario:
         _check_start(v)
         for sig in ("reference", "load", "command"):
             kind = v[f"{sig}.kind"]
+            if v[f"{sig}.file"]:
+                self.tables[sig] = _file_table(self, sig)
             t, vv = v[f"{sig}.times"], v[f"{sig}.values"]
             for key, lst in ((f"{sig}.times", t), (f"{sig}.values", vv)):
                 if len(lst) > _core.MAXPTS:
                     raise ScenarioError(f"{key} has {len(lst)} entries, the limit is "
                                         f"{_core.MAXPTS}")
-            if kind in ("steps", "table"):
+            if kind in ("steps", "table") and not (kind == "table" and sig in self.tables):
                 if len(t) != len(vv) or not t:
                     raise ScenarioError(
                         f"{sig}.times has {len(t)} entries and {sig}.values {len(vv)}: a {kind} "
@@ -486,7 +539,14 @@ class Scenario:
         """
         v = self.values
         s = _core.Signal()
-        s.kind = _core.SIG_KINDS[v[f"{prefix}.kind"]]
+        kind = v[f"{prefix}.kind"]
+        s.kind = _core.SIG_KINDS[kind]
+        if kind == "table" and v[f"{prefix}.interp"] == "hold":
+            s.kind = _core.SIG_HOLD
+        tab = self.tables.get(prefix) if kind == "table" else None
+        if tab is not None:
+            s.xt, s.xv, s.xn = _core.dptr(tab[0]), _core.dptr(tab[1]), len(tab[0])
+            s._keep = tab  # the arrays live as long as the struct
         s.offset = v[f"{prefix}.offset"]
         s.amplitude = v[f"{prefix}.amplitude"]
         s.frequency = v[f"{prefix}.frequency"]
@@ -505,6 +565,51 @@ class Scenario:
         import tomli_w
 
         return tomli_w.dumps(dict(self.raw))
+
+
+_DEFAULT_COLUMN = {"command": "u", "load": "f_ext", "reference": "x_ref"}
+
+
+def _check_table(sig: str, t: np.ndarray, v: np.ndarray, where: str) -> None:
+    if t.ndim != 1 or t.shape != v.shape or t.size < 1:
+        raise ScenarioError(f"{where}: {sig} table of {t.size} times and {v.size} values: "
+                            "needs the same number, at least one")
+    for name, a in (("times", t), ("values", v)):
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise ScenarioError(f"{where}: {sig} {name}[{bad[0]}] = {a[bad[0]]}: must be finite")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        raise ScenarioError(f"{where}: {sig} times[{bad[0] + 1}] = {t[bad[0] + 1]:g} s: must be "
+                            f"above times[{bad[0]}] = {t[bad[0]]:g} s (strictly increasing)")
+
+
+def _file_table(sc: Scenario, sig: str) -> tuple[np.ndarray, np.ndarray]:
+    """``sig.file`` / ``sig.column`` -> (times from 0, SI values)."""
+    from .datafile import DataError, read_data
+
+    v = sc.values
+    key = f"{sig}.file"
+    if v[f"{sig}.kind"] != "table":
+        raise ScenarioError(f"{key} = {v[key]!r} needs {sig}.kind = \"table\" (it is "
+                            f"{v[f'{sig}.kind']!r})")
+    if v[f"{sig}.times"] or v[f"{sig}.values"]:
+        raise ScenarioError(f"{key} = {v[key]!r}: give the table as a file or as {sig}.times/"
+                            f"{sig}.values, not both")
+    path = Path(v[key])
+    if not path.is_absolute() and sc.source.endswith(".toml"):
+        path = Path(sc.source).parent / path
+    col = v[f"{sig}.column"] or _DEFAULT_COLUMN[sig]
+    try:
+        data = read_data(path, circuit=sc.circuit)
+    except DataError as exc:
+        raise ScenarioError(f"{key}: {exc}") from None
+    if col not in data.signals:
+        raise ScenarioError(f"{key} = {v[key]!r}: no column {col!r} ({sig}.column; it has "
+                            f"{', '.join(data.signals)})")
+    t, vals = np.ascontiguousarray(data.t), np.ascontiguousarray(data.signals[col])
+    _check_table(sig, t, vals, key)
+    return t, vals
 
 
 def _areas(v: dict[str, Any]) -> tuple[float, float]:
