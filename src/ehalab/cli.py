@@ -19,6 +19,14 @@ def _cmd_run(a: argparse.Namespace) -> int:
     if a.output:  # before any work: an unwritable -o must not cost a run
         check_output_path(a.output)
     sc = load_scenario(a.scenario, a.set)
+    if a.replay:
+        from .datafile import read_data, replay_scenario
+
+        data = read_data(a.replay, a.map, sc.circuit)
+        sc, a.map = replay_scenario(sc, data), None
+        a.controller = a.controller or "openloop"
+        for note in data.notes:
+            print(f"{a.replay}: {note}")
     try:
         if a.plant_fmu:
             bad = [m for m in (a.map or []) if "=" not in m]
@@ -142,8 +150,12 @@ def _add_run(sub) -> None:
                    help="override a scenario key, units accepted (plant.load.mass=130kg)")
     p.add_argument("-o", "--output", help="output file (.csv, .parquet or .mat)")
     p.add_argument("--plant-fmu", help="drive this plant FMU instead of the built-in plant")
+    p.add_argument("--replay", metavar="DATA",
+                   help="drive the plant open loop with the command u (and force f_ext) recorded "
+                        "in DATA (.csv / .parquet), from its first sample's state")
     p.add_argument("--map", action="append", metavar="SIGNAL=FMUVAR",
-                   help="FMU variable for an ehalab signal (with --plant-fmu)")
+                   help="FMU variable for an ehalab signal (with --plant-fmu); with --replay "
+                        "COLUMN=SIGNAL[UNIT] for a foreign data file (pos_mm=x[mm])")
     p.add_argument("--plot", nargs="?", const="", default=None, metavar="FIG",
                    help="draw the run: in a window, or into FIG (.png, .pdf, .svg)")
     p.set_defaults(func=_cmd_run)

@@ -263,3 +263,85 @@ def _check_times(t: np.ndarray, p: Path, col: str) -> None:
                         f"increase (row {row}: {t[row - 1]:g} s)")
     if not math.isfinite(float(t[-1] - t[0])) or t[-1] - t[0] <= 0:
         raise DataError(f"{p}: column {col!r}: the times span no interval")
+
+
+def initial_state(data: Data, scenario) -> dict[str, float]:
+    """Scenario overrides for the state at the first sample of ``data``: the
+    position (clipped to the stroke), the velocity where measured, and both
+    chamber pressures where both are measured (then ``plant.initial.equilibrium
+    = 0``; otherwise the pressures stay the scenario's, by default the static
+    balance with the load).
+
+    Parameters
+    ----------
+    data : Data
+        The experiment.
+    scenario : Scenario
+        The scenario it runs on (its keys decide which apply).
+
+    Returns
+    -------
+    dict of str to float
+        Dotted key -> SI value.
+    """
+    v = scenario.values
+    out: dict[str, float] = {}
+
+    def first(sig: str) -> float | None:
+        a = data.signals.get(sig)
+        return float(a[0]) if a is not None and np.isfinite(a[0]) else None
+
+    x0 = first("x")
+    if x0 is not None and "plant.initial.position" in v:
+        out["plant.initial.position"] = min(max(x0, 0.0), v.get("plant.cylinder.stroke", math.inf))
+    v0 = first("v")
+    if v0 is not None and "plant.initial.velocity" in v:
+        out["plant.initial.velocity"] = v0
+    p1, p2 = first("p1"), first("p2")
+    if p1 is not None and p2 is not None and "plant.initial.p1" in v:
+        out.update({"plant.initial.p1": p1, "plant.initial.p2": p2})
+        if "plant.initial.equilibrium" in v:
+            out["plant.initial.equilibrium"] = 0.0
+    return out
+
+
+def replay_scenario(scenario, data: Data, initial: bool = True):
+    """The scenario driven open loop by the recorded command (and force, if recorded).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The plant to drive.
+    data : Data
+        An experiment with a ``u`` column (and optionally ``f_ext``).
+    initial : bool
+        Start from the state at the first sample (:func:`initial_state`).
+
+    Returns
+    -------
+    Scenario
+        ``command`` (and ``load``) a zero-order-hold table over the recorded
+        samples, the open-loop controller with gain 1, the sample time the
+        data's median spacing and the duration its length.
+
+    Raises
+    ------
+    DataError
+        When the data has no command ``u``.
+    """
+    if "u" not in data.signals:
+        raise DataError(f"{data.source}: no command column 'u' to replay (name it with --map "
+                        "COLUMN=u[UNIT])")
+    ts = data.sample_time
+    n = int(math.floor(data.duration / ts + 1e-6))
+    over: dict = {"sim.sample_time": ts, "sim.duration": n * ts,
+                  "default_controller": "openloop", "controller.openloop.gain": 1.0}
+    if "controller.openloop.u_max" in scenario.values:  # never clip what the rig got
+        umax = float(np.max(np.abs(data.signals["u"])))
+        over["controller.openloop.u_max"] = max(umax, scenario.values["controller.openloop.u_max"])
+    if initial:
+        over.update(initial_state(data, scenario))
+    sc = scenario.with_overrides(over).with_table("command", data.t, data.signals["u"])
+    if "f_ext" in data.signals:
+        sc = sc.with_table("load", data.t, data.signals["f_ext"])
+    return sc

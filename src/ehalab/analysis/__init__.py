@@ -1,0 +1,1 @@
+"""Analysis of runs and data: identification (:mod:`ehalab.analysis.fit`)."""

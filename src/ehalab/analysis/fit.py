@@ -1,0 +1,417 @@
+"""Calibrate a circuit to measured data: ``ehalab fit`` and :func:`fit`
+(docs/identification.md).
+
+Each data file is an experiment: its recorded command (and force) drives the
+plant open loop from the state at its first sample, and the weighted residuals
+(simulated - measured) / sigma of the compared signals (x, p1, p2 by default;
+sigma the sensor noise, given or estimated from the data) are minimised over
+the listed parameters by scipy's ``least_squares`` (trust-region reflective,
+bounds). The parameters are searched in coordinates scaled to [0, 1] over their
+bounds (log-spaced with ``:log``); the Jacobian is by forward differences of
+1e-3 of that range, all runs of one Jacobian in parallel batch calls of the C
+core, every simulation at a relative tolerance of 1e-8 (so that the
+differences stand far above the solver's error: at the default 1e-6 and
+scipy's own 1.5e-8 step the Jacobian is noise and the fit stalls).
+
+The covariance is the Gauss-Newton one, s^2 (J^T J)^-1 with the residual
+variance s^2 = 2 cost / (m - n); 95 % intervals are value +- t(0.975, m - n) x
+stderr, taken in log space for a ``:log`` parameter.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..datafile import Data, read_data
+from ..scenario import Scenario, ScenarioError, load_scenario
+from ..units import UnitError, to_si
+from ._fitsim import Experiment, evaluate, workers
+from ._fitstats import statistics
+
+__all__ = ["Param", "FitResult", "fit", "parse_param"]
+
+_PARAM = re.compile(r"^(?P<key>[\w.]+)=(?P<lo>[^:]+):(?P<hi>[^:]+)(?P<opts>(:(log|each))*)$")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One fitted parameter.
+
+    Attributes
+    ----------
+    key : str
+        Scenario key (``plant.fluid.bulk_modulus``).
+    lo, hi : float
+        Bounds in the key's SI unit.
+    log : bool
+        Searched log-spaced (for a parameter spanning decades).
+    each : bool
+        One value per experiment (a load mass that differs between runs), else shared.
+    unit : str
+        The key's SI unit.
+    """
+
+    key: str
+    lo: float
+    hi: float
+    log: bool = False
+    each: bool = False
+    unit: str = ""
+
+    def to_z(self, p: float) -> float:
+        """Scaled coordinate in [0, 1] of value ``p``."""
+        if self.log:
+            return math.log(p / self.lo) / math.log(self.hi / self.lo)
+        return (p - self.lo) / (self.hi - self.lo)
+
+    def from_z(self, z: float) -> float:
+        """Value of the scaled coordinate ``z``."""
+        z = min(max(z, 0.0), 1.0)
+        if self.log:
+            return self.lo * (self.hi / self.lo) ** z
+        return self.lo + z * (self.hi - self.lo)
+
+
+def parse_param(text: str, scenario: Scenario) -> Param:
+    """Read ``KEY=LOW:HIGH[:log][:each]`` (units accepted) against the scenario's schema.
+
+    Parameters
+    ----------
+    text : str
+        E.g. ``plant.fluid.bulk_modulus=0.5GPa:3GPa:log``.
+    scenario : Scenario
+        Whose keys are admissible (plant keys of its circuit).
+
+    Returns
+    -------
+    Param
+        The parameter with SI bounds.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown or non-plant key, unreadable bounds, bounds the wrong way round or
+        outside the key's limits, a log range not above zero.
+    """
+    from ..scenario import _schema, _suggest
+
+    m = _PARAM.match(text.replace(" ", "")) if isinstance(text, str) else None
+    if m is None:
+        raise ScenarioError(f"--param {text!r}: expected KEY=LOW:HIGH[:log][:each], e.g. "
+                            "plant.fluid.bulk_modulus=0.5GPa:3GPa:log")
+    key = m["key"]
+    sch = _schema(scenario.circuit)
+    if key not in sch or not key.startswith("plant.") or sch[key].kind != "float":
+        hint = _suggest(key, {k: v for k, v in sch.items() if k.startswith("plant.")})
+        raise ScenarioError(f"--param {key}: not a plant parameter of circuit "
+                            f"{scenario.circuit.name}{hint} (ehalab keys plant)")
+    k = sch[key]
+    try:
+        lo, hi = (to_si(m[b], k.unit, f"--param {key} {b}") for b in ("lo", "hi"))
+    except UnitError as exc:
+        raise ScenarioError(str(exc)) from None
+    opts = set(filter(None, m["opts"].split(":")))
+    if not lo < hi:
+        raise ScenarioError(f"--param {key}={m['lo']}:{m['hi']}: the lower bound {lo:g} "
+                            f"{k.unit} must be below the upper bound {hi:g} {k.unit}")
+    if (k.lo is not None and lo < k.lo) or (k.hi is not None and hi > k.hi):
+        raise ScenarioError(f"--param {key}: bounds [{lo:g}, {hi:g}] {k.unit} leave the key's "
+                            f"limits [{k.lo:g}, {k.hi:g}] {k.unit}")
+    if "log" in opts and lo <= 0:
+        raise ScenarioError(f"--param {key}: a :log range needs a lower bound above 0 "
+                            f"(got {lo:g} {k.unit})")
+    return Param(key, lo, hi, "log" in opts, "each" in opts, k.unit)
+
+
+@dataclass
+class FitResult:
+    """What a fit found (every value SI).
+
+    Attributes
+    ----------
+    names : list of str
+        The fitted quantities: the key, or ``KEY@i`` for a per-experiment one (i from 1).
+    values, stderr : ndarray
+        Estimates and standard errors.
+    ci95 : ndarray
+        ``[n, 2]`` 95 % intervals.
+    units : list of str
+        SI unit of each.
+    correlation : ndarray
+        Correlation matrix of the estimates.
+    rank, condition : int, float
+        Rank and condition number of the scaled sensitivity matrix.
+    unidentifiable : list of str
+        Plain messages naming what the data cannot tell apart (empty when all is fine).
+    sensitivity : list of tuple
+        (name, RMS change of the weighted residual per 1 % change of the value),
+        largest first.
+    rmse, validation : dict of str to float
+        RMSE per signal over the fitted / held-out experiments [SI].
+    cost, cost_start : float
+        Final and starting cost (half the sum of squared weighted residuals).
+    evaluations, seconds : int, float
+        Simulations run and wall time.
+    interrupted : bool
+        Ctrl-C stopped the search: the values are the best point found.
+    """
+
+    names: list[str]
+    values: np.ndarray
+    stderr: np.ndarray
+    ci95: np.ndarray
+    units: list[str]
+    correlation: np.ndarray
+    rank: int
+    condition: float
+    unidentifiable: list[str]
+    sensitivity: list[tuple[str, float]]
+    rmse: dict[str, float]
+    validation: dict[str, float]
+    cost: float
+    cost_start: float
+    evaluations: int
+    seconds: float
+    interrupted: bool = False
+    message: str = ""
+    experiments: list[Experiment] = field(default_factory=list, repr=False)
+    validations: list[Experiment] = field(default_factory=list, repr=False)
+    params: list[Param] = field(default_factory=list, repr=False)
+    base: Scenario | None = field(default=None, repr=False)
+    series: dict[str, list[np.ndarray]] = field(default_factory=dict, repr=False)
+
+    def value(self, name: str) -> float:
+        """Estimate of one fitted quantity (a key or ``KEY@i``)."""
+        return float(self.values[self.names.index(name)])
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``fit.json`` document (DESIGN.md's identification interface)."""
+        from .fit_report import to_json
+
+        return to_json(self)
+
+    def scenario(self, experiment: int | None = None) -> Scenario:
+        """The base scenario with the fitted values (per-experiment ones: that
+        experiment's, 1-based; default their mean).
+
+        Parameters
+        ----------
+        experiment : int, optional
+            Which experiment's per-experiment values to take.
+        """
+        from .fit_report import fitted_overrides
+
+        return self.base.with_overrides(fitted_overrides(self, experiment))
+
+    def summary(self) -> str:
+        """A table of the estimates, their intervals and the checks, with units."""
+        from .fit_report import summary
+
+        return summary(self)
+
+
+class _Problem:
+    """The map z (scaled coordinates of every fitted quantity) -> residuals, with
+    the count of simulations and the best point so far (kept on Ctrl-C)."""
+
+    def __init__(self, params: list[Param], exps: list[Experiment], pool, step: float,
+                 progress: Callable[[int, float], None] | None):
+        self.params, self.exps, self.pool, self.step = params, exps, pool, step
+        self.progress = progress
+        self.slots: list[list[int]] = [[] for _ in exps]  # per experiment: z index of each param
+        names: list[str] = []
+        for p in params:
+            if p.each:
+                for e in range(len(exps)):
+                    self.slots[e].append(len(names))
+                    names.append(f"{p.key}@{e + 1}")
+            else:
+                for e in range(len(exps)):
+                    self.slots[e].append(len(names))
+                names.append(p.key)
+        self.names = names
+        self.quantities = [next(p for p in params if n.split("@")[0] == p.key) for n in names]
+        keys = [k[0] for k in exps[0].scenario.circuit.params]
+        self.index = [[keys.index(p.key[len("plant."):]) for p in params] for _ in exps]
+        self.evals, self.best = 0, (math.inf, None)
+
+    def z0(self) -> np.ndarray:
+        """Start: the scenario's values (clipped into the bounds)."""
+        out = []
+        for n, p in zip(self.names, self.quantities):
+            e = int(n.split("@")[1]) - 1 if "@" in n else 0
+            v = self.exps[e].scenario[p.key]
+            out.append(min(max(p.to_z(min(max(v, p.lo), p.hi)), 0.0), 1.0))
+        return np.array(out)
+
+    def values(self, z: np.ndarray) -> np.ndarray:
+        """Physical values of the scaled coordinates."""
+        return np.array([p.from_z(zi) for p, zi in zip(self.quantities, z)])
+
+    def plant(self, e: int, zs: np.ndarray) -> np.ndarray:
+        """Plant vectors of experiment ``e`` at each row of ``zs``."""
+        base = np.array(self.exps[e].scenario.plant_vector())
+        out = np.tile(base, (zs.shape[0], 1))
+        for r, z in enumerate(zs):
+            for p, slot, idx in zip(self.params, self.slots[e], self.index[e]):
+                out[r, idx] = p.from_z(z[slot])
+        return out
+
+    def run(self, zs: np.ndarray) -> list[np.ndarray]:
+        """Residual vectors at each row of ``zs`` (all experiments, one batch each)."""
+        per, self.last_rows = [], []
+        for e, exp in enumerate(self.exps):
+            rows = evaluate(exp, self.plant(e, zs), self.pool)
+            self.last_rows.append(rows)
+            self.evals += len(rows)
+            for i, r in enumerate(rows):
+                if r is None:
+                    vals = ", ".join(f"{n} = {v:.6g}" for n, v in zip(self.names,
+                                                                      self.values(zs[i])))
+                    raise ScenarioError(f"fit: {exp.data.source}: {exp.last_failure} (at {vals})")
+            per.append([exp.residuals(r) for r in rows])
+        res = [np.concatenate([per[e][i] for e in range(len(self.exps))])
+               for i in range(zs.shape[0])]
+        for z, r in zip(zs, res):
+            c = 0.5 * float(r @ r)
+            if c < self.best[0]:
+                self.best = (c, z.copy())
+        if self.progress:
+            self.progress(self.evals, self.best[0])
+        return res
+
+    def fun(self, z: np.ndarray) -> np.ndarray:
+        """Residuals at ``z``."""
+        return self.run(z[None, :])[0]
+
+    def jac(self, z: np.ndarray) -> np.ndarray:
+        """Forward differences of ``step`` in z, every column's run in one parallel batch."""
+        hs = np.where(z + self.step <= 1.0, self.step, -self.step)
+        zs = np.vstack([z] + [z + np.eye(z.size)[i] * hs[i] for i in range(z.size)])
+        res = self.run(zs)
+        return np.column_stack([(res[i + 1] - res[0]) / hs[i] for i in range(z.size)])
+
+
+def _experiments(base: Scenario, files, maps, signals, sigma, rtol) -> list[Experiment]:
+    out = []
+    for f in files:
+        data = f if isinstance(f, Data) else read_data(f, maps, base.circuit)
+        out.append(Experiment.build(base, data, signals, sigma, rtol))
+    return out
+
+
+def _sigma(weights: dict[str, Any] | None, base: Scenario) -> dict[str, float]:
+    """``{signal: noise sd}`` from values with units (``{"x": "5 um"}``)."""
+    from ..columns import table
+
+    units = {c: u for c, (u, _) in table(base.circuit).items()}
+    out = {}
+    for s, v in (weights or {}).items():
+        if s not in units:
+            raise ScenarioError(f"--weights {s}: not a result column ({', '.join(list(units))})")
+        try:
+            out[s] = to_si(v, units[s], f"--weights {s}")
+        except UnitError as exc:
+            raise ScenarioError(str(exc)) from None
+        if not out[s] > 0:
+            raise ScenarioError(f"--weights {s} = {v!r}: a noise level must be above 0")
+    return out
+
+
+def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
+        signals: list[str] | None = None, weights: dict[str, Any] | None = None,
+        validate: list | None = None, maps: list[str] | None = None,
+        overrides: list[str] | dict | None = None, starts: int = 1, rtol: float = 1e-8,
+        step: float = 1e-3, max_evaluations: int = 2000,
+        progress: Callable[[int, float], None] | None = None) -> FitResult:
+    """Fit plant parameters of a scenario to measured experiments.
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        The plant (its values are the start of the search).
+    data : list
+        Data files (or :class:`~ehalab.datafile.Data`), one experiment each, with the
+        command ``u`` the plant got and the measured signals.
+    params : list
+        ``KEY=LOW:HIGH[:log][:each]`` strings or :class:`Param`.
+    signals : list of str, optional
+        Compared signals (default: x, p1, p2, those measured).
+    weights : dict, optional
+        Noise standard deviation per signal, units accepted (``{"x": "5 um"}``);
+        default estimated from each file's second differences.
+    validate : list, optional
+        Held-out data files: the fitted model's RMSE on them.
+    maps : list of str, optional
+        ``COLUMN=SIGNAL[UNIT]`` for foreign files (:func:`ehalab.datafile.parse_map`).
+    overrides : list or dict, optional
+        Scenario overrides (``--set``).
+    starts : int
+        Starting points: 1 = the scenario's values; more adds a scrambled Sobol
+        design over the bounds, each polished, the best kept (``--global``).
+    rtol : float
+        Relative tolerance of every simulation.
+    step : float
+        Forward-difference step in the scaled coordinates.
+    max_evaluations : int
+        Most ``least_squares`` iterations (each is 1 + n simulations per experiment).
+    progress : callable, optional
+        ``progress(simulations, best_cost)`` after each batch.
+
+    Returns
+    -------
+    FitResult
+        Values, standard errors, intervals, correlation, identifiability,
+        sensitivity, RMSE and validation RMSE.
+    """
+    t0 = time.perf_counter()
+    base = load_scenario(scenario, overrides)
+    if not data:
+        raise ScenarioError("fit: no data (--data FILE, at least one)")
+    plist = [p if isinstance(p, Param) else parse_param(p, base) for p in params]
+    if not plist:
+        raise ScenarioError("fit: no parameters (--param KEY=LOW:HIGH)")
+    dup = {p.key for p in plist if sum(q.key == p.key for q in plist) > 1}
+    if dup:
+        raise ScenarioError(f"--param {sorted(dup)[0]}: given twice")
+    sigma = _sigma(weights, base)
+    exps = _experiments(base, data, maps, signals, sigma, rtol)
+    vals = _experiments(base, validate or [], maps, signals, sigma, rtol)
+    with ThreadPoolExecutor(workers()) as pool:
+        prob = _Problem(plist, exps, pool, step, progress)
+        sol, cost0, interrupted = _search(prob, starts, max_evaluations)
+        return statistics(prob, sol, cost0, interrupted, vals, base, t0)
+
+
+def _search(prob: _Problem, starts: int, max_nfev: int):
+    """least_squares from the scenario's values (and from ``starts - 1`` Sobol points)."""
+    from scipy.optimize import least_squares
+    from scipy.stats import qmc
+
+    z0 = prob.z0()
+    cands = [z0]
+    if starts > 1:
+        sob = qmc.Sobol(z0.size, scramble=True, seed=0).random(starts - 1)
+        cands += list(0.05 + 0.9 * sob)
+    r0 = prob.fun(z0)
+    cost0 = 0.5 * float(r0 @ r0)
+    best = None
+    try:
+        for z in cands:
+            sol = least_squares(prob.fun, z, jac=prob.jac, bounds=(0.0, 1.0), method="trf",
+                                x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                                max_nfev=max_nfev)
+            if best is None or sol.cost < best.cost:
+                best = sol
+    except KeyboardInterrupt:
+        return prob.best[1], cost0, True
+    return best.x, cost0, False
