@@ -195,7 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_studio(sub)
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
-    for mod in ("circuit", "reproduce", "fmi", "studies", "bench", "linearize", "example"):
+    for mod in ("circuit", "reproduce", "fmi", "studies", "bench", "linearize", "example",
+                "analysis.fit_report"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])
         except ImportError:

@@ -147,16 +147,18 @@ def _batch(exp: Experiment, plant: np.ndarray, series: np.ndarray) -> tuple[np.n
     status = np.zeros(n, dtype=np.intc)
     fail_t = np.zeros(n)
     fail_y = np.zeros((n, model.n_dyn))
+    bad = np.full(n, -1, dtype=np.intc)
     metrics = np.zeros((n, _lib.eha_batch_metric_count()))
     rc = _lib.eha_batch_run(
         model.buf, n, _core.dptr(plant), _core.CTRL_TYPES["openloop"], cv.ctypes.data_as(_dp),
         cv.shape[1], *[C.addressof(s) for s in sigs], 0, _solver_buffer(sc.values),
         sc["sim.sample_time"], exp.n_samples, math.nan, None, _core.dptr(metrics),
-        status.ctypes.data_as(_ip), _core.dptr(fail_t), None, _core.dptr(fail_y), None,
+        status.ctypes.data_as(_ip), _core.dptr(fail_t), bad.ctypes.data_as(_ip),
+        _core.dptr(fail_y), None,
         _core.dptr(series))
     if rc:
         raise ScenarioError(f"fit: the batch runner refused the call: {_core.status_name(rc)}")
-    return status, fail_t, fail_y
+    return status, fail_t, fail_y, bad
 
 
 def evaluate(exp: Experiment, plant: np.ndarray, pool: ThreadPoolExecutor | None = None
@@ -195,10 +197,15 @@ def evaluate(exp: Experiment, plant: np.ndarray, pool: ThreadPoolExecutor | None
             series[c] = p
         order = chunks
     res: list[np.ndarray | None] = [None] * n
-    for idx, (status, fail_t, fail_y) in zip(order, outs):
+    keys = [k[0] for k in exp.scenario.circuit.params]
+    for idx, (status, fail_t, fail_y, bad) in zip(order, outs):
         for j, i in enumerate(idx):
             if status[j] == 0:
                 res[i] = series[i]
+            elif 0 <= bad[j] < len(keys):
+                res[i] = None
+                exp.last_failure = (f"plant.{keys[bad[j]]} = {plant[i, bad[j]]:g}: "
+                                    f"{_core.status_name(int(status[j]))}")
             else:
                 res[i] = None
                 exp.last_failure = _failure_message(

@@ -79,8 +79,8 @@ def _validation(prob, z, vals) -> tuple[dict[str, float], list[np.ndarray]]:
         return {}, []
     shared = {}
     for p in prob.params:
-        zs = [z[prob.slots[e][prob.params.index(p)]] for e in range(len(prob.exps))]
-        shared[p.key] = float(np.mean([p.from_z(q) for q in zs]))
+        shared[p.key] = float(np.mean([q.from_z(z[j]) for j, q in
+                                       enumerate(prob.quantities[:prob.n_user]) if q is p]))
     keys = [k[0] for k in vals[0].scenario.circuit.params]
     rows = []
     for exp in vals:
@@ -121,19 +121,15 @@ def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base,
     from .fit import FitResult
 
     n = z.size
-    zs = np.vstack([z] + [z + np.eye(n)[i] * (prob.step if z[i] + prob.step <= 1 else -prob.step)
-                          for i in range(n)])
-    res = prob.run(zs)
-    hs = zs[1:] - z
-    jz = np.column_stack([(res[i + 1] - res[0]) / hs[i, i] for i in range(n)])
+    r0, jz = prob.jacobian(z)
     values = prob.values(z)
     dpdz = np.array([(p.from_z(min(zi + 1e-7, 1)) - p.from_z(max(zi - 1e-7, 0)))
                      / (min(zi + 1e-7, 1) - max(zi - 1e-7, 0))
                      for p, zi in zip(prob.quantities, z)])
     jp = jz / dpdz
-    m = res[0].size
+    m = r0.size
     dof = max(m - n, 1)
-    cost = 0.5 * float(res[0] @ res[0])
+    cost = 0.5 * float(r0 @ r0)
     s2 = 2.0 * cost / dof
     # in the scaled coordinates (columns of like size), then to SI: cov_p = D cov_z D
     cov = s2 * np.linalg.pinv(jz.T @ jz) * np.outer(dpdz, dpdz)

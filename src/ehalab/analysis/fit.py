@@ -34,7 +34,8 @@ import numpy as np
 from ..datafile import Data, read_data
 from ..scenario import Scenario, ScenarioError, load_scenario
 from ..units import UnitError, to_si
-from ._fitsim import Experiment, evaluate, workers
+from ._fitproblem import Problem, nuisance
+from ._fitsim import Experiment, workers
 from ._fitstats import statistics
 
 __all__ = ["Param", "FitResult", "fit", "parse_param"]
@@ -219,88 +220,6 @@ class FitResult:
         return summary(self)
 
 
-class _Problem:
-    """The map z (scaled coordinates of every fitted quantity) -> residuals, with
-    the count of simulations and the best point so far (kept on Ctrl-C)."""
-
-    def __init__(self, params: list[Param], exps: list[Experiment], pool, step: float,
-                 progress: Callable[[int, float], None] | None):
-        self.params, self.exps, self.pool, self.step = params, exps, pool, step
-        self.progress = progress
-        self.slots: list[list[int]] = [[] for _ in exps]  # per experiment: z index of each param
-        names: list[str] = []
-        for p in params:
-            if p.each:
-                for e in range(len(exps)):
-                    self.slots[e].append(len(names))
-                    names.append(f"{p.key}@{e + 1}")
-            else:
-                for e in range(len(exps)):
-                    self.slots[e].append(len(names))
-                names.append(p.key)
-        self.names = names
-        self.quantities = [next(p for p in params if n.split("@")[0] == p.key) for n in names]
-        keys = [k[0] for k in exps[0].scenario.circuit.params]
-        self.index = [[keys.index(p.key[len("plant."):]) for p in params] for _ in exps]
-        self.evals, self.best = 0, (math.inf, None)
-
-    def z0(self) -> np.ndarray:
-        """Start: the scenario's values (clipped into the bounds)."""
-        out = []
-        for n, p in zip(self.names, self.quantities):
-            e = int(n.split("@")[1]) - 1 if "@" in n else 0
-            v = self.exps[e].scenario[p.key]
-            out.append(min(max(p.to_z(min(max(v, p.lo), p.hi)), 0.0), 1.0))
-        return np.array(out)
-
-    def values(self, z: np.ndarray) -> np.ndarray:
-        """Physical values of the scaled coordinates."""
-        return np.array([p.from_z(zi) for p, zi in zip(self.quantities, z)])
-
-    def plant(self, e: int, zs: np.ndarray) -> np.ndarray:
-        """Plant vectors of experiment ``e`` at each row of ``zs``."""
-        base = np.array(self.exps[e].scenario.plant_vector())
-        out = np.tile(base, (zs.shape[0], 1))
-        for r, z in enumerate(zs):
-            for p, slot, idx in zip(self.params, self.slots[e], self.index[e]):
-                out[r, idx] = p.from_z(z[slot])
-        return out
-
-    def run(self, zs: np.ndarray) -> list[np.ndarray]:
-        """Residual vectors at each row of ``zs`` (all experiments, one batch each)."""
-        per, self.last_rows = [], []
-        for e, exp in enumerate(self.exps):
-            rows = evaluate(exp, self.plant(e, zs), self.pool)
-            self.last_rows.append(rows)
-            self.evals += len(rows)
-            for i, r in enumerate(rows):
-                if r is None:
-                    vals = ", ".join(f"{n} = {v:.6g}" for n, v in zip(self.names,
-                                                                      self.values(zs[i])))
-                    raise ScenarioError(f"fit: {exp.data.source}: {exp.last_failure} (at {vals})")
-            per.append([exp.residuals(r) for r in rows])
-        res = [np.concatenate([per[e][i] for e in range(len(self.exps))])
-               for i in range(zs.shape[0])]
-        for z, r in zip(zs, res):
-            c = 0.5 * float(r @ r)
-            if c < self.best[0]:
-                self.best = (c, z.copy())
-        if self.progress:
-            self.progress(self.evals, self.best[0])
-        return res
-
-    def fun(self, z: np.ndarray) -> np.ndarray:
-        """Residuals at ``z``."""
-        return self.run(z[None, :])[0]
-
-    def jac(self, z: np.ndarray) -> np.ndarray:
-        """Forward differences of ``step`` in z, every column's run in one parallel batch."""
-        hs = np.where(z + self.step <= 1.0, self.step, -self.step)
-        zs = np.vstack([z] + [z + np.eye(z.size)[i] * hs[i] for i in range(z.size)])
-        res = self.run(zs)
-        return np.column_stack([(res[i + 1] - res[0]) / hs[i] for i in range(z.size)])
-
-
 def _experiments(base: Scenario, files, maps, signals, sigma, rtol) -> list[Experiment]:
     out = []
     for f in files:
@@ -331,7 +250,7 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
         signals: list[str] | None = None, weights: dict[str, Any] | None = None,
         validate: list | None = None, maps: list[str] | None = None,
         overrides: list[str] | dict | None = None, starts: int = 1, rtol: float = 1e-8,
-        step: float = 1e-3, max_evaluations: int = 2000,
+        step: float = 1e-3, max_evaluations: int = 2000, initial: bool = True,
         progress: Callable[[int, float], None] | None = None) -> FitResult:
     """Fit plant parameters of a scenario to measured experiments.
 
@@ -364,6 +283,10 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
         Forward-difference step in the scaled coordinates.
     max_evaluations : int
         Most ``least_squares`` iterations (each is 1 + n simulations per experiment).
+    initial : bool
+        Fit each experiment's initial position (and pressures, where measured) as
+        nuisance parameters within 50 noise levels of the first sample (reported as
+        ``plant.initial.*@i``); otherwise they are the first sample's values.
     progress : callable, optional
         ``progress(simulations, best_cost)`` after each batch.
 
@@ -387,12 +310,12 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
     exps = _experiments(base, data, maps, signals, sigma, rtol)
     vals = _experiments(base, validate or [], maps, signals, sigma, rtol)
     with ThreadPoolExecutor(workers()) as pool:
-        prob = _Problem(plist, exps, pool, step, progress)
+        prob = Problem(plist, exps, pool, step, progress, nuisance(exps) if initial else [])
         sol, cost0, interrupted = _search(prob, starts, max_evaluations)
         return statistics(prob, sol, cost0, interrupted, vals, base, t0)
 
 
-def _search(prob: _Problem, starts: int, max_nfev: int):
+def _search(prob: Problem, starts: int, max_nfev: int):
     """least_squares from the scenario's values (and from ``starts - 1`` Sobol points)."""
     from scipy.optimize import least_squares
     from scipy.stats import qmc

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .._atomic import atomic_path
+from .._atomic import atomic_path, write_text
 
 __all__ = ["to_json", "fitted_overrides", "summary", "write_outputs", "add_cli"]
 
@@ -93,3 +93,181 @@ _SHOW = {"x": (1e3, "mm"), "v": (1e3, "mm/s"), "p1": (1e-5, "bar"), "p2": (1e-5,
 def _fmt_rmse(d: dict[str, float]) -> str:
     return ", ".join(f"{s} {v * _SHOW.get(s, (1, ''))[0]:.4g} {_SHOW.get(s, (1, ''))[1]}".strip()
                      for s, v in d.items())
+
+
+def _figure(exp, rows: np.ndarray, title: str):
+    """Measured against fitted (left) and the residual (right), one row per signal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(exp.signals)
+    fig, axes = plt.subplots(n, 2, figsize=(11, 2.4 * n + 0.6), squeeze=False,
+                             gridspec_kw={"width_ratios": [3, 2]})
+    ts = exp.scenario["sim.sample_time"]
+    t_sim = np.arange(rows.shape[0]) * ts
+    cols = exp.scenario.circuit.model.columns
+    for ax, s in zip(axes, exp.signals):
+        k, unit = _SHOW.get(s, (1.0, exp.data.units.get(s, "")))
+        meas = exp.data.signals[s]
+        sim = rows[:, cols.index(s)]
+        ax[0].plot(exp.data.t, meas * k, ".", ms=1.5, color="0.55", label="measured")
+        ax[0].plot(t_sim, sim * k, "-", lw=1.0, color="C0", label="fitted model")
+        ax[0].set_ylabel(f"{s} [{unit}]")
+        ax[0].legend(loc="best", fontsize=8)
+        ok = np.isfinite(meas) & (exp.data.t <= t_sim[-1] + 1e-9)
+        r = (np.interp(exp.data.t[ok], t_sim, sim) - meas[ok]) * k
+        ax[1].plot(exp.data.t[ok], r, lw=0.5, color="C3")
+        ax[1].axhline(0.0, color="k", lw=0.5)
+        ax[1].set_ylabel(f"residual {s} [{unit}]")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _save_fig(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def write_outputs(res, out: str | Path, scenario_file: str | Path | None = None) -> list[Path]:
+    """Write ``OUT/fit.json``, one figure per experiment, ``OUT/report.html`` and,
+    if asked, the fitted scenario.
+
+    Parameters
+    ----------
+    res : FitResult
+        The fit.
+    out : str or Path
+        Output folder (created).
+    scenario_file : str or Path, optional
+        Where to write the fitted scenario (TOML).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    d = Path(out)
+    d.mkdir(parents=True, exist_ok=True)
+    files = [write_text(d / "fit.json", json.dumps(to_json(res), indent=2, allow_nan=False))]
+    figs = []
+    for kind, exps in (("fit", res.experiments), ("validation", res.validations)):
+        for i, (exp, rows) in enumerate(zip(exps, res.series.get(kind, []))):
+            p = d / f"{kind}-{i + 1}.png"
+            _save_fig(_figure(exp, rows, f"{kind} {i + 1}: {exp.data.source}"), p)
+            figs.append((f"{kind} {i + 1}: {exp.data.source}", p.name))
+            files.append(p)
+    files.append(write_text(d / "report.html", _html(res, figs)))
+    if scenario_file:
+        text = res.scenario().to_toml()
+        head = (f"# fitted by ehalab fit to {', '.join(e.data.source for e in res.experiments)}"
+                "\n")
+        files.append(write_text(scenario_file, head + text))
+    return files
+
+
+def _html(res, figs: list[tuple[str, str]]) -> str:
+    e = html.escape
+    rows = "".join(
+        f"<tr><td>{e(n)}</td><td>{v:.6g}</td><td>{s:.3g}</td><td>[{c[0]:.6g}, {c[1]:.6g}]</td>"
+        f"<td>{e(u)}</td></tr>"
+        for n, v, s, c, u in zip(res.names, res.values, res.stderr, res.ci95, res.units))
+    corr = "".join("<tr><td>" + e(n) + "</td>" + "".join(f"<td>{x:+.3f}</td>" for x in row)
+                   + "</tr>" for n, row in zip(res.names, res.correlation))
+    warn = "".join(f"<li>{e(m)}</li>" for m in res.unidentifiable) or "<li>none</li>"
+    sens = "".join(f"<li>{e(k)}: {v:.3g}</li>" for k, v in res.sensitivity)
+    imgs = "".join(f"<h3>{e(t)}</h3><img src='{e(f)}' style='max-width:100%'>" for t, f in figs)
+    return (
+        "<!doctype html><html><head><meta charset='utf-8'><title>ehalab fit</title>"
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+        "td,th{padding:2px 8px;text-align:right}</style></head><body>"
+        f"<h1>ehalab fit</h1><pre>{e(summary(res))}</pre>"
+        "<h2>Estimates</h2><table><tr><th>parameter</th><th>value</th><th>stderr</th>"
+        f"<th>95 % interval</th><th>unit</th></tr>{rows}</table>"
+        f"<h2>Correlation</h2><table>{corr}</table>"
+        f"<h2>Identifiability</h2><p>rank {res.rank} of {len(res.names)}, condition "
+        f"{res.condition:.3g}</p><ul>{warn}</ul>"
+        f"<h2>Sensitivity</h2><p>RMS weighted residual per 1 % change</p><ol>{sens}</ol>"
+        f"<h2>Fit against data</h2>{imgs}</body></html>")
+
+
+def _weights(text: str | None) -> dict[str, str]:
+    out = {}
+    for item in filter(None, (text or "").split(",")):
+        if "=" not in item:
+            raise ValueError(f"--weights {item!r}: expected SIGNAL=NOISE_SD, e.g. x=5um,p1=0.05bar")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _cmd_fit(a) -> int:
+    from .fit import fit
+
+    if a.write_scenario:
+        from .._atomic import check_writable
+
+        check_writable(a.write_scenario, "--write-scenario")
+    last = [0.0]
+
+    def progress(n: int, cost: float) -> None:
+        import time
+
+        if time.monotonic() - last[0] > 1.0 or n == 1:
+            last[0] = time.monotonic()
+            print(f"\r  {n} simulations, best cost {cost:.6g}", end="", file=sys.stderr,
+                  flush=True)
+
+    res = fit(a.scenario, a.data, a.param, signals=a.signals.split(",") if a.signals else None,
+              weights=_weights(a.weights), validate=a.validate, maps=a.map, overrides=a.set,
+              starts=a.starts if a.global_ else 1, progress=progress)
+    print(file=sys.stderr)
+    print(res.summary())
+    if a.output:
+        write_outputs(res, a.output, a.write_scenario)
+        print(f"wrote {a.output}/fit.json, {a.output}/report.html")
+    elif a.write_scenario:
+        write_text(a.write_scenario, res.scenario().to_toml())
+    if a.write_scenario:
+        print(f"wrote {a.write_scenario}")
+    return 130 if res.interrupted else 0
+
+
+def add_cli(sub) -> None:
+    """Register ``ehalab fit``.
+
+    Parameters
+    ----------
+    sub : argparse subparsers
+        Where to add the command.
+    """
+    p = sub.add_parser("fit", help="calibrate plant parameters to measured data, with "
+                       "intervals (docs/identification.md)")
+    p.add_argument("scenario", help="bundled scenario name or TOML path (the start values)")
+    p.add_argument("--data", action="append", required=True, metavar="FILE",
+                   help="an experiment (.csv / .parquet with t, u and measured x, p1, p2); repeat")
+    p.add_argument("--param", "-p", action="append", required=True,
+                   metavar="KEY=LOW:HIGH[:log][:each]",
+                   help="a fitted plant key with bounds (units accepted); :each = one value per "
+                        "experiment")
+    p.add_argument("--signals", metavar="LIST", help="compared signals (default x,p1,p2)")
+    p.add_argument("--weights", metavar="SIG=SD,...",
+                   help="sensor noise per signal, e.g. x=5um,p1=0.05bar (default: estimated)")
+    p.add_argument("--validate", action="append", metavar="FILE", help="held-out experiment")
+    p.add_argument("--map", action="append", metavar="COLUMN=SIGNAL[UNIT]",
+                   help="a foreign file's column, e.g. pos_mm=x[mm], pA=p1[bar], cmd=u[rpm]")
+    p.add_argument("--set", "-s", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key")
+    p.add_argument("--global", dest="global_", action="store_true",
+                   help="add a global stage: least_squares from --starts Sobol points too")
+    p.add_argument("--starts", type=int, default=8, help="starting points with --global")
+    p.add_argument("-o", "--output", metavar="OUT", help="folder for fit.json, report.html, plots")
+    p.add_argument("--write-scenario", metavar="FILE", help="write the fitted scenario (TOML)")
+    p.set_defaults(func=_cmd_fit)
