@@ -107,6 +107,11 @@ class Experiment:
         exp = cls(data, sc, sig, sd, rtol)
         exp._cols = [cols.index(s) for s in sig]
         exp._masks = {s: np.isfinite(data.signals[s]) for s in sig}
+        tmax = sc["sim.duration"] + 1e-9
+        for s, m in exp._masks.items():
+            if not np.any(m & (data.t <= tmax)):
+                raise ScenarioError(f"{data.source}: no finite sample of {s} within the "
+                                    f"replayed command's {sc['sim.duration']:g} s")
         return exp
 
     @property

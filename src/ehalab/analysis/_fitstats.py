@@ -145,9 +145,10 @@ def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base,
         else:
             ci[i] = values[i] - tq * se[i], values[i] + tq * se[i]
     js = jp * values
-    rank, cond, msgs = identifiability(js, prob.names, corr)
+    nu = prob.n_user  # the checks concern the user's parameters, not the initial states
+    rank, cond, msgs = identifiability(js[:, :nu], prob.names[:nu], corr[:nu, :nu])
     sens = sorted(((nm, float(np.sqrt(np.mean(np.square(js[:, i] * 0.01)))))
-                   for i, nm in enumerate(prob.names)), key=lambda x: -x[1])
+                   for i, nm in enumerate(prob.names[:nu])), key=lambda x: -x[1])
     fitted = [rows[0] for rows in prob.last_rows]
     vrmse, vrows = _validation(prob, z, vals)
     return FitResult(
@@ -158,5 +159,5 @@ def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base,
         seconds=time.perf_counter() - t0, interrupted=interrupted,
         message=f"residual sd {math.sqrt(s2):.3g} (1 = the noise level given or estimated)",
         experiments=prob.exps, validations=vals, params=prob.params, base=base,
-        series={"fit": fitted, "validation": vrows})
+        series={"fit": fitted, "validation": vrows}, n_user=nu)
 

@@ -164,6 +164,9 @@ class FitResult:
         Simulations run and wall time.
     interrupted : bool
         Ctrl-C stopped the search: the values are the best point found.
+    n_user : int
+        The first ``n_user`` names are the listed parameters; the rest are the
+        experiments' initial states (``plant.initial.*@i``, nuisance parameters).
     """
 
     names: list[str]
@@ -184,6 +187,7 @@ class FitResult:
     seconds: float
     interrupted: bool = False
     message: str = ""
+    n_user: int = 0
     experiments: list[Experiment] = field(default_factory=list, repr=False)
     validations: list[Experiment] = field(default_factory=list, repr=False)
     params: list[Param] = field(default_factory=list, repr=False)
@@ -249,7 +253,7 @@ def _sigma(weights: dict[str, Any] | None, base: Scenario) -> dict[str, float]:
 def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
         signals: list[str] | None = None, weights: dict[str, Any] | None = None,
         validate: list | None = None, maps: list[str] | None = None,
-        overrides: list[str] | dict | None = None, starts: int = 1, rtol: float = 1e-8,
+        overrides: list[str] | dict | None = None, starts: int = 1, rtol: float = 1e-6,
         step: float = 1e-3, max_evaluations: int = 2000, initial: bool = True,
         progress: Callable[[int, float], None] | None = None) -> FitResult:
     """Fit plant parameters of a scenario to measured experiments.
@@ -331,7 +335,7 @@ def _search(prob: Problem, starts: int, max_nfev: int):
     try:
         for z in cands:
             sol = least_squares(prob.fun, z, jac=prob.jac, bounds=(0.0, 1.0), method="trf",
-                                x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                                x_scale=1.0, xtol=1e-8, ftol=1e-7, gtol=1e-8,
                                 max_nfev=max_nfev)
             if best is None or sol.cost < best.cost:
                 best = sol

@@ -59,7 +59,7 @@ def fitted_overrides(res, experiment: int | None = None) -> dict[str, str]:
         Per-experiment values of this experiment (1-based); default their mean.
     """
     out: dict[str, list[float]] = {}
-    for n, v in zip(res.names, res.values):
+    for n, v in zip(res.names[:res.n_user], res.values):
         key, _, e = n.partition("@")
         if experiment is None or not e or int(e) == experiment:
             out.setdefault(key, []).append(float(v))
@@ -74,7 +74,7 @@ def summary(res) -> str:
         lines.append(f"{n:<40} {v:>12.5g} {s:>11.3g} [{c[0]:>11.5g}, {c[1]:>11.5g}]  {u}")
     lines.append(f"cost {res.cost_start:.6g} -> {res.cost:.6g}; {res.message}; "
                  f"{res.evaluations} simulations in {res.seconds:.1f} s")
-    lines.append(f"sensitivity matrix: rank {res.rank} of {len(res.names)}, condition "
+    lines.append(f"sensitivity matrix: rank {res.rank} of {res.n_user}, condition "
                  f"{res.condition:.3g}")
     lines += [f"  ! {m}" for m in res.unidentifiable]
     lines.append("sensitivity (RMS weighted residual per 1 % change): "
@@ -192,7 +192,7 @@ def _html(res, figs: list[tuple[str, str]]) -> str:
         "<h2>Estimates</h2><table><tr><th>parameter</th><th>value</th><th>stderr</th>"
         f"<th>95 % interval</th><th>unit</th></tr>{rows}</table>"
         f"<h2>Correlation</h2><table>{corr}</table>"
-        f"<h2>Identifiability</h2><p>rank {res.rank} of {len(res.names)}, condition "
+        f"<h2>Identifiability</h2><p>rank {res.rank} of {res.n_user}, condition "
         f"{res.condition:.3g}</p><ul>{warn}</ul>"
         f"<h2>Sensitivity</h2><p>RMS weighted residual per 1 % change</p><ol>{sens}</ol>"
         f"<h2>Fit against data</h2>{imgs}</body></html>")

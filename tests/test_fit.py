@@ -1,0 +1,250 @@
+"""Identification (issue 21): data in, replay, and fits against a known truth.
+
+The truth tests fit synthetic experiments made by ehalab at chosen parameter
+values (tests/fit_truth.py: 5 um / 0.05 bar noise, 1 um quantisation, a known
+sampling rate); a fit starts from the scenario's values, never from the truth.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import subprocess_env
+from fit_truth import NOISE, PARAMS, TRUTH, experiment, write_csv
+
+import ehalab
+from ehalab.analysis.fit import fit
+from ehalab.datafile import DataError, read_data
+from ehalab.scenario import ScenarioError
+
+SC = "eha-paper-openloop"
+OVER = {"plant.initial.position": "50 mm"}
+SD = {"x": "5 um", "p1": "0.05 bar", "p2": "0.05 bar"}
+#: the truth's values of the keys a fit of fewer parameters holds fixed
+KNOWN = {k: v for k, v in TRUTH.items() if k in ("plant.cylinder.coulomb_friction",
+                                                 "plant.cylinder.viscous_damping")}
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "ehalab", *args], capture_output=True,
+                          text=True, env=subprocess_env(), cwd=cwd, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def two_runs():
+    """Two 2 s experiments at 1 kHz with different commands (fit and held out)."""
+    return experiment(11, 2.0, cmd_seed=0)[0], experiment(12, 2.0, cmd_seed=1)[0]
+
+
+@pytest.fixture(scope="module")
+def truth_fit(two_runs):
+    return fit(SC, [two_runs[0]], PARAMS, weights=SD, validate=[two_runs[1]], overrides=OVER)
+
+
+# ---------------------------------------------------------------- replay ---
+def test_replay_of_a_recorded_command_is_the_run_itself():
+    sc = ehalab.load_scenario(SC, {"command.kind": "sine", "command.amplitude": "80 rpm",
+                                   "command.frequency": "1 Hz", "sim.sample_time": "1 ms",
+                                   "sim.duration": "2 s"})
+    r = ehalab.simulate(sc)
+    again = ehalab.simulate(sc.with_table("command", r["t"], r["u"]))  # zero-order hold
+    assert np.array_equal(again["u"], r["u"])
+    assert np.array_equal(again["x"], r["x"])  # the same doubles held over the same samples
+
+
+def test_linear_table_interpolates_and_hold_holds():
+    t = np.arange(200) * 0.01  # 200 points: beyond the 64 a struct holds inline
+    v = np.sin(t)
+    sc = ehalab.load_scenario(SC, {"sim.sample_time": "5 ms", "sim.duration": "1.5 s"})
+    lin = ehalab.simulate(sc.with_table("command", t, v, interp="linear"))
+    hold = ehalab.simulate(sc.with_table("command", t, v, interp="hold"))
+    ts = lin["t"]
+    assert np.allclose(lin["u"], np.interp(ts, t, v), rtol=0, atol=1e-12)
+    idx = np.floor(ts / 0.01 + 1e-7).astype(int)
+    assert np.array_equal(hold["u"], v[idx])
+
+
+def test_command_from_a_file_and_run_replay(tmp_path):
+    base = ["--set", "command.kind=sine", "--set", "command.amplitude=60rpm", "--set",
+            "command.frequency=2Hz", "--set", "sim.sample_time=1ms", "--set", "sim.duration=1s"]
+    assert _cli("run", SC, *base, "-o", "a.csv", cwd=tmp_path).returncode == 0
+    p = _cli("run", SC, "--replay", "a.csv", "-o", "b.csv", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    a = read_data(tmp_path / "a.csv")
+    b = read_data(tmp_path / "b.csv")
+    assert np.allclose(a.signals["x"], b.signals["x"], atol=1e-9)  # CSV rounding only
+    (tmp_path / "s.toml").write_text(
+        'circuit = "eha-paper"\ndefault_controller = "openloop"\n[plant]\n'
+        'initial.position = "0 mm"\n[sim]\nsample_time = "1 ms"\nduration = "1 s"\n'
+        '[command]\nkind = "table"\ninterp = "hold"\nfile = "a.csv"\n')
+    sc = ehalab.load_scenario(tmp_path / "s.toml")
+    assert np.array_equal(sc.tables["command"][1], a.signals["u"])
+    r = ehalab.simulate(sc)
+    assert np.allclose(r["u"], a.signals["u"], rtol=0, atol=0)
+
+
+# ------------------------------------------------------------------ data in ---
+def test_foreign_file_with_map_units_and_time_offset(tmp_path):
+    d, _ = experiment(1, 0.5)
+    import pandas as pd
+
+    pd.DataFrame({"time_ms": d.t * 1e3 + 2500.0, "pos_mm": d.signals["x"] * 1e3,
+                  "pA": d.signals["p1"] / 1e5, "cmd": d.signals["u"] * 60 / (2 * math.pi),
+                  "other": 1.0}).to_csv(tmp_path / "rig.csv", index=False)
+    got = read_data(tmp_path / "rig.csv", ["time_ms=t[ms]", "pos_mm=x[mm]", "pA=p1[bar]",
+                                           "cmd=u[rpm]"])
+    assert got.t0 == pytest.approx(2.5)
+    assert np.allclose(got.t, d.t, atol=1e-12)
+    for s in ("x", "p1", "u"):
+        assert np.allclose(got.signals[s], d.signals[s], rtol=1e-12, atol=1e-12)
+    assert any("other" in n for n in got.notes)
+
+
+def test_units_from_ehalab_metadata(tmp_path):
+    r = ehalab.simulate(SC)
+    r.to_csv(tmp_path / "r.csv")
+    r.to_parquet(tmp_path / "r.parquet")
+    for f in ("r.csv", "r.parquet"):
+        d = read_data(tmp_path / f)
+        assert d.units["p1"] == "Pa" and np.allclose(d.signals["p1"], r["p1"], rtol=1e-9)
+
+
+@pytest.mark.parametrize("rows, maps, match", [
+    ("t,u,x\n0,1,0\n0.001,1,nan\n0.001,1,0\n", [], r"column 't', row 3: time 0.001 s does not "
+                                                   r"increase"),
+    ("t,u,x\n0,1,0\n0.001,,0\n0.002,1,0\n", [], r"column 'u', row 2: nan \(u is replayed"),
+    ("time,u,x\n0,1,0\n0.001,1,0\n", [], r"no time column 't'"),
+    ("t,u,x\n0,1,0\n0.001,1,0\n", ["pos=x[mm]"], r"no column 'pos'"),
+    ("t,u,pos\n0,1,0\n0.001,1,0\n", ["pos=x[bar]"], r"column 'pos': unit 'bar' is not"),
+    ("t,u,x\n0,1,0\n", [], r"1 data row"),
+    ("t,u,x\n0,1,0\nabc,1,0\n", [], r"column 't', row 2: 'abc' is not a number"),
+])
+def test_bad_data_gets_one_line_naming_file_column_row(tmp_path, rows, maps, match):
+    f = tmp_path / "bad.csv"
+    f.write_text(rows)
+    with pytest.raises(DataError, match=match) as exc:
+        read_data(f, maps)
+    assert str(f) in str(exc.value) and "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("param, match", [
+    ("plant.fluid.bulk_modul=1GPa:2GPa", r"not a plant parameter .*did you mean "
+                                         r"'plant.fluid.bulk_modulus'"),
+    ("plant.fluid.bulk_modulus=2GPa:1GPa", r"lower bound 2e\+09 Pa must be below the upper"),
+    ("plant.fluid.bulk_modulus=1bar:2GPa:log", r"leave the key's limits"),
+    ("plant.cylinder.coulomb_friction=0:100:log", r"a :log range needs a lower bound above 0"),
+    ("plant.fluid.bulk_modulus=1kg:2kg", r"has units of kg but Pa is expected"),
+    ("plant.fluid.bulk_modulus", r"expected KEY=LOW:HIGH"),
+])
+def test_bad_parameters_get_one_clear_line(two_runs, param, match):
+    with pytest.raises(ScenarioError, match=match):
+        fit(SC, [two_runs[0]], [param], overrides=OVER)
+
+
+def test_data_without_overlap_or_signals_is_refused(tmp_path, two_runs):
+    d = two_runs[0]
+    f = tmp_path / "nox.csv"
+    f.write_text("t,u,x\n" + "".join(f"{t},{u},\n" for t, u in zip(d.t[:50], d.signals["u"])))
+    with pytest.raises(ScenarioError, match=r"nox.csv: no finite sample of x"):
+        fit(SC, [f], PARAMS[:1], overrides=OVER)
+    with pytest.raises(ScenarioError, match=r"--signals v: .* has no 'v'"):
+        fit(SC, [d], PARAMS[:1], signals=["v"], overrides=OVER)
+
+
+# ------------------------------------------------------------ known truth ---
+def test_fit_from_the_defaults_recovers_the_truth(truth_fit):
+    res = truth_fit
+    assert res.cost < 1e-3 * res.cost_start  # from the scenario's values, far from the truth
+    for key, true in TRUTH.items():
+        v, (lo, hi) = res.value(key), res.ci95[res.names.index(key)]
+        assert abs(v - true) <= 0.05 * abs(true), key
+        assert lo <= true <= hi, (key, v, lo, hi)
+    assert 0.9 < math.sqrt(2 * res.cost / (sum(e.n_residuals for e in res.experiments))) < 1.1
+    for s, sd in NOISE.items():  # at the truth the residual is the noise, held out too
+        assert res.rmse[s] == pytest.approx(sd, rel=0.1)
+        assert res.validation[s] == pytest.approx(sd, rel=0.1)
+    assert res.rank == 4 and not res.unidentifiable
+    assert res.names[:4] == [p.split("=")[0] for p in PARAMS]
+    assert {n.split("@")[0] for n in res.names[4:]} == {"plant.initial.position",
+                                                        "plant.initial.p1", "plant.initial.p2"}
+
+
+def test_fit_json_report_and_fitted_scenario(truth_fit, tmp_path):
+    from ehalab.analysis.fit_report import write_outputs
+
+    write_outputs(truth_fit, tmp_path / "out", tmp_path / "fitted.toml")
+    doc = json.loads((tmp_path / "out" / "fit.json").read_text())
+    key = "plant.fluid.bulk_modulus"
+    assert doc["params"][key]["unit"] == "Pa"
+    assert doc["params"][key]["ci95"][0] < doc["params"][key]["value"] < doc["params"][key]["ci95"][1]
+    assert doc["correlation"]["keys"] == truth_fit.names
+    assert set(doc["rmse"]) == {"x", "p1", "p2"} and set(doc["validation"]) == {"x", "p1", "p2"}
+    assert doc["evaluations"] == truth_fit.evaluations and doc["seconds"] > 0
+    assert (tmp_path / "out" / "report.html").read_text().count("<img") == 2
+    sc = ehalab.load_scenario(tmp_path / "fitted.toml")
+    assert sc[key] == pytest.approx(truth_fit.value(key), rel=1e-9)
+
+
+def test_sensitivity_ranking_matches_the_jacobian(truth_fit):
+    names = [k for k, _ in truth_fit.sensitivity]
+    assert sorted(names) == sorted(truth_fit.names[:4])
+    vals = [v for _, v in truth_fit.sensitivity]
+    assert vals == sorted(vals, reverse=True) and vals[-1] > 0
+
+
+def test_a_pair_the_data_cannot_tell_apart_is_flagged(two_runs):
+    # the pump delivers eta_v D n: efficiency and displacement enter only as a product
+    res = fit(SC, [two_runs[0]], ["plant.pump.volumetric_efficiency=0.7:1",
+                                  "plant.pump.displacement=15cc/rev:35cc/rev"],
+              weights=SD, overrides={**OVER, **KNOWN, "plant.fluid.bulk_modulus": 1.2e9})
+    text = " ".join(res.unidentifiable)
+    assert "plant.pump.volumetric_efficiency" in text and "plant.pump.displacement" in text
+    assert res.rank < 2 or abs(res.correlation[0, 1]) > 0.99
+
+
+def test_per_experiment_parameter(two_runs):
+    d2, _ = experiment(13, 2.0, cmd_seed=1, truth={**TRUTH, "plant.load.mass": 400.0})
+    res = fit(SC, [two_runs[0], d2], ["plant.pump.volumetric_efficiency=0.7:1",
+                                      "plant.load.mass=20kg:1000kg:log:each"],
+              weights=SD, overrides={**OVER, **KNOWN, "plant.fluid.bulk_modulus": 1.2e9})
+    assert res.names[:3] == ["plant.pump.volumetric_efficiency", "plant.load.mass@1",
+                             "plant.load.mass@2"]
+    for name, true in (("plant.load.mass@1", 100.0), ("plant.load.mass@2", 400.0)):
+        lo, hi = res.ci95[res.names.index(name)]
+        assert lo <= true <= hi and abs(res.value(name) - true) < 0.05 * true
+
+
+@pytest.mark.skipif(not os.environ.get("EHALAB_SLOW_TESTS"),
+                    reason="50 fits (about a minute on 2 cores): EHALAB_SLOW_TESTS=1, run by .ci/run")
+def test_intervals_cover_the_truth_85_to_99_percent_of_the_time():
+    params = ["plant.fluid.bulk_modulus=0.3GPa:3GPa:log", "plant.pump.volumetric_efficiency=0.7:1"]
+    truth = {**TRUTH}
+    hits, n = np.zeros(2), 50
+    for seed in range(n):
+        d, _ = experiment(1000 + seed, 1.0, ts=2e-3)
+        res = fit(SC, [d], params, weights=SD, overrides={**OVER, **KNOWN})
+        for i, key in enumerate(["plant.fluid.bulk_modulus", "plant.pump.volumetric_efficiency"]):
+            lo, hi = res.ci95[i]
+            hits[i] += lo <= truth[key] <= hi
+    assert np.all((0.85 <= hits / n) & (hits / n <= 0.99)), hits / n
+
+
+def test_cli_fit_writes_its_outputs(tmp_path, two_runs):
+    write_csv(two_runs[0], tmp_path / "d1.csv")
+    known = [a for k, v in TRUTH.items() if "efficiency" not in k for a in ("--set", f"{k}={v}")]
+    p = _cli("fit", SC, "--data", "d1.csv", "--set", "plant.initial.position=50mm", *known,
+             "-p", "plant.pump.volumetric_efficiency=0.7:1", "--weights", "x=5um,p1=0.05bar,"
+             "p2=0.05bar", "-o", "out", "--write-scenario", "fitted.toml", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((tmp_path / "out" / "fit.json").read_text())
+    eta = doc["params"]["plant.pump.volumetric_efficiency"]
+    assert eta["ci95"][0] <= 0.9 <= eta["ci95"][1]
+    assert "plant.pump.volumetric_efficiency" in (tmp_path / "fitted.toml").read_text()
+    bad = _cli("fit", SC, "--data", "d1.csv", "-p", "plant.nope=1:2", cwd=tmp_path)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "plant.nope" in bad.stderr
