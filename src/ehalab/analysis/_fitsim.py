@@ -65,7 +65,9 @@ class Experiment:
     scenario: Scenario
     signals: list[str]
     sigma: dict[str, float]
-    rtol: float = 1e-8
+    rtol: float = 1e-6
+    #: compare only the first ``horizon`` seconds (None = all): the fit's growing horizon
+    horizon: float | None = None
     _cols: list[int] = field(default_factory=list, repr=False)
     _masks: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
@@ -115,14 +117,21 @@ class Experiment:
         return exp
 
     @property
+    def t_end(self) -> float:
+        """End of the compared window [s]: the whole run unless :attr:`horizon` is shorter."""
+        d = self.scenario["sim.duration"]
+        return d if self.horizon is None else min(d, self.horizon)
+
+    @property
     def n_samples(self) -> int:
-        """Control samples of one run."""
-        return int(round(self.scenario["sim.duration"] / self.scenario["sim.sample_time"])) + 1
+        """Control samples of one run (up to :attr:`t_end`)."""
+        ts = self.scenario["sim.sample_time"]
+        return max(int(round(self.t_end / ts)), 1) + 1
 
     @property
     def n_residuals(self) -> int:
-        """Residuals of this experiment (finite measured samples inside the run)."""
-        tmax = self.scenario["sim.duration"] + 1e-9
+        """Residuals of this experiment (finite measured samples inside the window)."""
+        tmax = self.t_end + 1e-9
         return sum(int(np.count_nonzero(m & (self.data.t <= tmax))) for m in self._masks.values())
 
     def residuals(self, series: np.ndarray) -> np.ndarray:

@@ -63,7 +63,7 @@ def _rmse(exps, rows) -> dict[str, float]:
     for exp, r in zip(exps, rows):
         res = exp.residuals(r)
         k = 0
-        tmax = exp.scenario["sim.duration"] + 1e-9
+        tmax = exp.t_end + 1e-9
         for s in exp.signals:
             n = int(np.count_nonzero(exp._masks[s] & (exp.data.t <= tmax)))
             acc.setdefault(s, []).extend((res[k:k + n] * exp.sigma[s]).tolist())

@@ -319,26 +319,54 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
         return statistics(prob, sol, cost0, interrupted, vals, base, t0)
 
 
-def _search(prob: Problem, starts: int, max_nfev: int):
-    """least_squares from the scenario's values (and from ``starts - 1`` Sobol points)."""
+#: first window of the growing horizon [s] (doubled up to the whole record)
+HORIZON0 = 0.25
+
+
+def _horizons(prob: Problem, grow: bool) -> list[float | None]:
+    """Windows of the growing horizon: HORIZON0, doubled, up to the longest record.
+    An open-loop run integrates the flow: far from the truth its error grows with
+    time and the cost of a long record is a narrow curved valley (least_squares
+    then crawls for hundreds of iterations); over a short window the cost is
+    nearly quadratic, and each longer window starts at the last one's solution."""
+    longest = max(e.scenario["sim.duration"] for e in prob.exps)
+    out: list[float | None] = []
+    h = HORIZON0
+    while grow and h < 0.75 * longest:
+        out.append(h)
+        h *= 2.0
+    return out + [None]
+
+
+def _search(prob: Problem, starts: int, max_nfev: int, grow: bool = True):
+    """least_squares from the scenario's values (and from ``starts - 1`` Sobol
+    points), over a growing horizon (:func:`_horizons`)."""
     from scipy.optimize import least_squares
     from scipy.stats import qmc
 
     z0 = prob.z0()
+    r0 = prob.fun(z0)
+    cost0 = 0.5 * float(r0 @ r0)
     cands = [z0]
     if starts > 1:
         sob = qmc.Sobol(z0.size, scramble=True, seed=0).random(starts - 1)
         cands += list(0.05 + 0.9 * sob)
-    r0 = prob.fun(z0)
-    cost0 = 0.5 * float(r0 @ r0)
     best = None
     try:
         for z in cands:
-            sol = least_squares(prob.fun, z, jac=prob.jac, bounds=(0.0, 1.0), method="trf",
-                                x_scale=1.0, xtol=1e-8, ftol=1e-7, gtol=1e-8,
-                                max_nfev=max_nfev)
-            if best is None or sol.cost < best.cost:
-                best = sol
+            for h in _horizons(prob, grow):
+                for e in prob.exps:
+                    e.horizon = h
+                prob.best = (math.inf, z)  # costs of different windows do not compare
+                tol = 1e-7 if h is None else 1e-4
+                z = least_squares(prob.fun, z, jac=prob.jac, bounds=(0.0, 1.0), method="trf",
+                                  x_scale=1.0, xtol=1e-8, ftol=tol, gtol=1e-8,
+                                  max_nfev=max_nfev).x
+            cost = 0.5 * float(np.sum(prob.fun(z) ** 2))
+            if best is None or cost < best[0]:
+                best = (cost, z)
     except KeyboardInterrupt:
-        return prob.best[1], cost0, True
-    return best.x, cost0, False
+        for e in prob.exps:
+            e.horizon = None
+        return (z0 if prob.best[1] is None else prob.best[1]), cost0, True
+    return best[1], cost0, False
