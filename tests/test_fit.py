@@ -1,7 +1,7 @@
 """Identification (issue 21): data in, replay, and fits against a known truth.
 
 The truth tests fit synthetic experiments made by ehalab at chosen parameter
-values (tests/fit_truth.py: 5 um / 0.05 bar noise, 1 um quantisation, a known
+values (ehalab.analysis.fit_demo: 5 um / 0.05 bar noise, 1 um quantisation, a known
 sampling rate); a fit starts from the scenario's values, never from the truth.
 """
 
@@ -15,11 +15,11 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import subprocess_env
-from fit_truth import NOISE, PARAMS, TRUTH, experiment, write_csv
 
 import ehalab
+from conftest import subprocess_env
 from ehalab.analysis.fit import fit
+from ehalab.analysis.fit_demo import NOISE, PARAMS, TRUTH, experiment, write_csv
 from ehalab.datafile import DataError, read_data
 from ehalab.scenario import ScenarioError
 

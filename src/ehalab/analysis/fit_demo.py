@@ -1,4 +1,5 @@
-"""Synthetic experiments at a known truth for the identification tests: the
+"""Synthetic experiments at a known truth (the identification tests, the
+benchmark, the notebook and docs/identification.md use them): the
 paper circuit driven open loop by a multisine pump-speed command (five
 frequencies, 0.4-6 Hz, amplitudes falling as 1/f so that every one moves the
 piston alike: about +-15 mm around 50 mm under the 1 kN load, pressures below
@@ -9,8 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-import ehalab
-from ehalab.datafile import Data
+from ..datafile import Data
+
+__all__ = ["SCENARIO", "BASE", "NOISE", "QUANTUM", "TRUTH", "PARAMS", "command", "experiment",
+           "write_csv"]
 
 SCENARIO = "eha-paper-openloop"
 BASE = {"plant.initial.position": "50 mm"}
@@ -25,7 +28,17 @@ PARAMS = ["plant.fluid.bulk_modulus=0.3GPa:3GPa:log", "plant.cylinder.coulomb_fr
 
 
 def command(t: np.ndarray, seed: int = 0, peak: float = 5.0) -> np.ndarray:
-    """Multisine pump speed [rad/s] with random phases (``seed``), zero at t = 0 on average."""
+    """Multisine pump speed [rad/s] with random phases.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    seed : int
+        Seed of the phases.
+    peak : float
+        Largest |u| [rad/s].
+    """
     rng = np.random.default_rng(seed)
     f = np.array([0.4, 0.9, 1.7, 3.1, 6.0])
     ph = rng.uniform(0, 2 * np.pi, f.size)
@@ -35,12 +48,36 @@ def command(t: np.ndarray, seed: int = 0, peak: float = 5.0) -> np.ndarray:
 
 def experiment(noise_seed: int, duration: float = 2.0, ts: float = 1e-3, truth: dict | None = None,
                cmd_seed: int = 0, overrides: dict | None = None, source: str = "synthetic"):
-    """(Data with noise, the noise-free Result) at ``truth`` (default :data:`TRUTH`)."""
+    """One experiment at a known truth.
+
+    Parameters
+    ----------
+    noise_seed : int
+        Seed of the sensor noise.
+    duration, ts : float
+        Length and sampling period [s].
+    truth : dict, optional
+        Plant values (default :data:`TRUTH`).
+    cmd_seed : int
+        Seed of the command's phases.
+    overrides : dict, optional
+        Further scenario keys.
+    source : str
+        Label of the data.
+
+    Returns
+    -------
+    tuple
+        (:class:`~ehalab.datafile.Data` with noise and quantisation, the noise-free Result).
+    """
+    from ..scenario import load_scenario
+    from ..simulate import simulate
+
     t = np.arange(int(round(duration / ts)) + 1) * ts
-    sc = ehalab.load_scenario(SCENARIO, {**BASE, "sim.sample_time": ts, "sim.duration": t[-1],
+    sc = load_scenario(SCENARIO, {**BASE, "sim.sample_time": ts, "sim.duration": t[-1],
                                          **(TRUTH if truth is None else truth),
                                          **(overrides or {})})
-    res = ehalab.simulate(sc.with_table("command", t, command(t, cmd_seed)), "openloop")
+    res = simulate(sc.with_table("command", t, command(t, cmd_seed)), "openloop")
     rng = np.random.default_rng(noise_seed)
     sig = {"u": res["u"].copy()}
     for s, sd in NOISE.items():
@@ -50,7 +87,18 @@ def experiment(noise_seed: int, duration: float = 2.0, ts: float = 1e-3, truth: 
 
 
 def write_csv(data: Data, path) -> None:
-    """The experiment as a plain CSV in SI (t, u, x, p1, p2)."""
+    """Write the experiment as a plain CSV in SI (t, u, x, p1, p2).
+
+    Parameters
+    ----------
+    data : Data
+        The experiment.
+    path : str or Path
+        The file (written atomically).
+    """
     import pandas as pd
 
-    pd.DataFrame({"t": data.t, **data.signals}).to_csv(path, index=False)
+    from .._atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        pd.DataFrame({"t": data.t, **data.signals}).to_csv(tmp, index=False)
