@@ -227,16 +227,23 @@ def test_per_experiment_parameter(two_runs):
 @pytest.mark.skipif(not os.environ.get("EHALAB_SLOW_TESTS"),
                     reason="50 fits (about a minute on 2 cores): EHALAB_SLOW_TESTS=1, run by .ci/run")
 def test_intervals_cover_the_truth_85_to_99_percent_of_the_time():
+    """50 noise seeds, two parameters: the 100 intervals together cover the truth
+    85-99 % of the time (one parameter alone covering 50 of 50 has a 8 % chance
+    even for exact intervals, so the upper limit is on the pooled count), each
+    parameter at least 85 %, and the errors / stderr have a spread near 1."""
     params = ["plant.fluid.bulk_modulus=0.3GPa:3GPa:log", "plant.pump.volumetric_efficiency=0.7:1"]
-    truth = {**TRUTH}
-    hits, n = np.zeros(2), 50
+    keys = [p.split("=")[0] for p in params]
+    hits, z, n = np.zeros(2), [], 50
     for seed in range(n):
         d, _ = experiment(1000 + seed, 1.0, ts=2e-3)
         res = fit(SC, [d], params, weights=SD, overrides={**OVER, **KNOWN})
-        for i, key in enumerate(["plant.fluid.bulk_modulus", "plant.pump.volumetric_efficiency"]):
+        for i, key in enumerate(keys):
             lo, hi = res.ci95[i]
-            hits[i] += lo <= truth[key] <= hi
-    assert np.all((0.85 <= hits / n) & (hits / n <= 0.99)), hits / n
+            hits[i] += lo <= TRUTH[key] <= hi
+        z.append([(res.values[i] - TRUTH[k]) / res.stderr[i] for i, k in enumerate(keys)])
+    assert 0.85 <= hits.sum() / (2 * n) <= 0.99, hits / n
+    assert np.all(hits / n >= 0.85), hits / n
+    assert np.all((0.7 < np.std(z, axis=0)) & (np.std(z, axis=0) < 1.3)), np.std(z, axis=0)
 
 
 def test_cli_fit_writes_its_outputs(tmp_path, two_runs):
@@ -252,3 +259,51 @@ def test_cli_fit_writes_its_outputs(tmp_path, two_runs):
     assert "plant.pump.volumetric_efficiency" in (tmp_path / "fitted.toml").read_text()
     bad = _cli("fit", SC, "--data", "d1.csv", "-p", "plant.nope=1:2", cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "plant.nope" in bad.stderr
+
+
+# ------------------------------------------------- an independent model ---
+def _scipy_rig(seed: int, cmd_seed: int, duration: float = 2.0, ts: float = 1e-3):
+    """A small EHA written here with scipy, not ehalab: cap chamber of bulk modulus
+    beta fed by the pump (eta D omega / 2 pi, ideal servo, command held per sample)
+    and drained by the internal leakage p1 / R_i (R_i = 1e14 Pa s/m^3) and the
+    closed POCV and relief valve (1e-15 m^3/(s Pa) each, docs/model.md), the rod side
+    held at tank pressure (the pilot-opened check valve, whose drop at these flows
+    is about 0.01 bar, is left out), m v' = A1 p1 - F - c v - Fc tanh(v / 1 mm/s).
+    Returns Data with 5 um / 0.05 bar noise."""
+    from scipy.integrate import solve_ivp
+
+    from ehalab.analysis.fit_demo import command
+    from ehalab.datafile import Data
+
+    beta, eta, c, fc = 1.2e9, 0.9, 1500.0, 150.0
+    a1, m, f, disp, v0 = math.pi / 4 * 0.02**2, 100.0, 1000.0, 24e-6, 5e-5
+    t = np.arange(int(round(duration / ts)) + 1) * ts
+    u = command(t, cmd_seed)
+    y = np.array([0.05, 0.0, f / a1])
+    out = [y]
+    for k in range(t.size - 1):
+        def rhs(_, s, w=u[k]):
+            x, v, p1 = s
+            return [v, (a1 * p1 - f - c * v - fc * math.tanh(v / 1e-3)) / m,
+                    beta / (v0 + a1 * x) * (eta * disp * w / (2 * math.pi) - a1 * v
+                                            - p1 / 1e14 - 2e-15 * p1)]
+        y = solve_ivp(rhs, (t[k], t[k + 1]), y, rtol=1e-9, atol=[1e-12, 1e-12, 1e-3]).y[:, -1]
+        out.append(y)
+    out = np.array(out)
+    rng = np.random.default_rng(seed)
+    sig = {"u": u, "x": out[:, 0] + rng.normal(0, 5e-6, t.size),
+           "p1": out[:, 2] + rng.normal(0, 5e3, t.size)}
+    return Data(f"scipy-rig-{seed}", t, sig, {"u": "rad/s", "x": "m", "p1": "Pa"})
+
+
+def test_fit_to_an_independent_scipy_model_predicts_held_out_data():
+    fitted, held = _scipy_rig(1, 0), _scipy_rig(2, 1)
+    res = fit(SC, [fitted], PARAMS, signals=["x", "p1"], weights=SD, validate=[held],
+              overrides=OVER)
+    assert res.cost < 1e-3 * res.cost_start
+    truth = {"plant.fluid.bulk_modulus": 1.2e9, "plant.cylinder.coulomb_friction": 150.0,
+             "plant.cylinder.viscous_damping": 1500.0, "plant.pump.volumetric_efficiency": 0.9}
+    for k, v in truth.items():  # the same physics, written apart: the same values
+        assert res.value(k) == pytest.approx(v, rel=0.05), k
+    for s in ("x", "p1"):  # and it predicts the run it has not seen to the noise level
+        assert res.validation[s] < 1.5 * NOISE[s], (s, res.validation[s])
