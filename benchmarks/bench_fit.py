@@ -21,12 +21,14 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 
 import numpy as np
 
-from ehalab.analysis import _fitsim, fit as fitmod
+from ehalab.analysis import _fitsim
+from ehalab.analysis import fit as fitmod
 from ehalab.analysis.fit import fit
 from ehalab.analysis.fit_demo import BASE, NOISE, PARAMS, SCENARIO, TRUTH, experiment
 
@@ -71,25 +73,50 @@ def speed(duration: float, ts: float) -> None:
           f"{100 * err:.3f} % |", flush=True)
 
 
-def methods(duration: float) -> None:
+def _case(name: str, duration: float):
+    """(data, params, overrides, truth) of a comparison case."""
+    if name == "demo":  # fit_demo's experiment: +-15 mm, pressures well below the relief
+        return [experiment(1, duration)[0]], PARAMS, BASE, TRUTH
+    if name == "mass":  # two experiments, the load mass per experiment (100 and 400 kg)
+        known = {k: v for k, v in TRUTH.items() if "efficiency" not in k}
+        d1 = experiment(11, duration, cmd_seed=0)[0]
+        d2 = experiment(13, duration, cmd_seed=1, truth={**TRUTH, "plant.load.mass": 400.0})[0]
+        return ([d1, d2], ["plant.pump.volumetric_efficiency=0.7:1",
+                           "plant.load.mass=20kg:1000kg:log:each"], {**BASE, **known},
+                {"plant.pump.volumetric_efficiency": 0.9, "plant.load.mass@2": 400.0})
+    # "hard": a command 2.4 times larger: the piston hits both end stops and p1 the relief
+    from ehalab.analysis import fit_demo
+
+    orig = fit_demo.command
+    fit_demo.command = lambda t, seed=0, peak=12.0: orig(t, seed, peak)
+    try:
+        d = experiment(1, duration)[0]
+    finally:
+        fit_demo.command = orig
+    return [d], PARAMS, BASE, TRUTH
+
+
+def methods(duration: float, case: str) -> None:
     from scipy.optimize import least_squares
 
-    d = experiment(1, duration)[0]
-    truth_res = fit(SCENARIO, [d], [f"{k}={v * 0.999}:{v * 1.001}" for k, v in TRUTH.items()],
-                    weights=SD, overrides=BASE)
-    c_truth = truth_res.cost
-    print(f"cost at the truth (its initial state fitted): {c_truth:.1f}")
+    data, params, over, truth = _case(case, duration)
+    bounds = [f"{k}={v * 0.999}:{v * 1.001}" for k, v in truth.items() if "@" not in k]
+    known = {k.split("@")[0]: v for k, v in truth.items() if "@" in k}
+    c_truth = fit(SCENARIO, data, bounds, weights=SD, overrides=over, starts=1).cost \
+        if not known else math.nan
+    print(f"case {case}: cost at the truth (its initial state fitted): {c_truth:.1f}")
 
     def run(label, **kw):
         t0 = time.perf_counter()
         try:
-            res = fit(SCENARIO, [d], PARAMS, weights=SD, overrides=BASE, **kw)
+            res = fit(SCENARIO, data, params, weights=SD, overrides=over, **kw)
             errs = ", ".join(f"{k.split('.')[-1]} {100 * (res.value(k) / v - 1):+.2f} %"
-                             for k, v in TRUTH.items())
-            print(f"| {label} | {res.cost / c_truth:.3g} | {res.evaluations} | "
+                             for k, v in truth.items())
+            ratio = res.cost / c_truth if math.isfinite(c_truth) else res.cost
+            print(f"| {case} | {label} | {ratio:.3g} | {res.evaluations} | "
                   f"{time.perf_counter() - t0:.1f} s | {errs} |", flush=True)
         except Exception as exc:  # a failed variant is a result too
-            print(f"| {label} | failed: {exc} | | | |", flush=True)
+            print(f"| {case} | {label} | failed: {exc} | | | |", flush=True)
 
     orig = fitmod._search
 
@@ -125,12 +152,17 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--methods", action="store_true", help="the convergence comparison")
     ap.add_argument("--method-duration", type=float, default=4.0)
+    ap.add_argument("--cases", default="demo,mass,hard", help="comparison cases")
+    ap.add_argument("--no-speed", action="store_true")
     a = ap.parse_args()
     print(f"cores: {os.cpu_count()}, workers: {_fitsim.workers()}")
     if a.methods:
-        print("| method | final cost / cost at the truth | simulations | wall | errors |")
-        print("|---|---|---|---|---|")
-        methods(a.method_duration)
+        print("| case | method | final cost / cost at the truth | simulations | wall | errors |")
+        print("|---|---|---|---|---|---|")
+        for case in a.cases.split(","):
+            methods(a.method_duration if case != "mass" else 2.0, case)
+    if a.no_speed:
+        return
     print("| experiments | fitted | simulations | wall | in the C runs | largest error |")
     print("|---|---|---|---|---|---|")
     for ts in (1e-3, 2e-3):
