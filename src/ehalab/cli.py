@@ -196,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
     for mod in ("circuit", "reproduce", "fmi", "studies", "bench", "linearize", "example",
-                "analysis.fit_report"):
+                "analysis.fit_report", "analysis.excite"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])
         except ImportError:
