@@ -8,9 +8,11 @@ speed limit and is halved until the nominal run (the scenario's values) keeps
 the piston inside 5-95 % of the stroke and both chamber pressures below 90 % of
 the relief setting. Each admissible candidate's Fisher information
 ``F = J^T J`` is computed from the sensitivities of x, p1, p2 (weighted by the
-sensor noise) to relative changes of the parameters (the fit's Jacobian, in
-parallel batch runs); the D-optimal candidate maximises ``log det F``, and the
-standard errors it lets a fit expect are ``sqrt(diag(F^-1))`` (times the value).
+sensor noise) to the parameters scaled to their bounds, and to the initial state
+the fit estimates with them (the fit's Jacobian, in parallel batch runs). The
+D-optimal candidate maximises ``log det`` of the listed parameters' block of
+``F^-1`` inverted (Ds-optimality: the initial state is a nuisance), and the
+standard errors it lets a fit expect are the square roots of that block's diagonal.
 """
 
 from __future__ import annotations
@@ -184,7 +186,7 @@ def design(scenario: str | Path | Scenario, params: list[str], duration: float =
     list of Candidate
         With ``logdet`` and expected ``stderr``, best first.
     """
-    from ._fitproblem import Problem
+    from ._fitproblem import Problem, nuisance
     from ._fitsim import Experiment, workers
     from .fit import _sigma, parse_param
 
@@ -208,7 +210,9 @@ def design(scenario: str | Path | Scenario, params: list[str], duration: float =
             r = simulate(sc.with_table("command", c.t, c.u), "openloop")
             sig = {"u": c.u, **{s: r[s] for s in ("x", "p1", "p2")}}
             exp = Experiment.build(sc, Data(c.label, c.t, sig, {}), None, sigma, sc["sim.rtol"])
-            prob = Problem(plist, [exp], pool, 1e-3, None)
+            # the fit estimates the initial state too (it trades off against e.g. the
+            # efficiency through the position drift): designed for with it
+            prob = Problem(plist, [exp], pool, 1e-3, None, nuisance([exp]))
             z = prob.z0()
             _, jz = prob.jacobian(z)
             vals = prob.values(z)
@@ -217,12 +221,13 @@ def design(scenario: str | Path | Scenario, params: list[str], duration: float =
                              for q, zi in zip(prob.quantities, z)])
             # in the coordinates scaled to the bounds (D-optimality does not depend on
             # the scaling; a value of 0, a Coulomb force, has no relative scale)
-            fim = jz.T @ jz
-            sign, ld = np.linalg.slogdet(fim)
-            c.logdet = float(ld) if sign > 0 else -math.inf
-            cov = np.linalg.pinv(fim) * np.outer(dpdz, dpdz)
+            nu = prob.n_user
+            cov_z = np.linalg.pinv(jz.T @ jz)[:nu, :nu]  # the listed parameters' marginal
+            sign, ld = np.linalg.slogdet(cov_z)
+            c.logdet = float(-ld) if sign > 0 else -math.inf
+            cov = cov_z * np.outer(dpdz[:nu], dpdz[:nu])
             c.stderr = np.sqrt(np.clip(np.diag(cov), 0, None))
-            c.values = vals
+            c.values = vals[:nu]
     return sorted(cands, key=lambda c: -c.logdet)
 
 
