@@ -64,13 +64,13 @@ class _Clock:
 def speed(duration: float, ts: float) -> None:
     data = [experiment(1 + i, duration, ts=ts, cmd_seed=i)[0] for i in range(2)]
     with _Clock() as clk:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = fit(SCENARIO, data, PARAMS, weights=SD, overrides=BASE)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     err = max(abs(res.value(k) / v - 1) for k, v in TRUTH.items())
     print(f"| 2 x {duration:g} s at {1 / ts:g} Hz | {len(res.names)} ({res.n_user} + initial "
-          f"states) | {res.evaluations} | {wall:.1f} s | {100 * clk.t / wall:.0f} % | "
-          f"{100 * err:.3f} % |", flush=True)
+          f"states) | {res.evaluations} | {wall:.1f} s | {cpu:.1f} s | "
+          f"{100 * clk.t / wall:.0f} % | {100 * err:.3f} % |", flush=True)
 
 
 def _case(name: str, duration: float):
@@ -163,8 +163,9 @@ def main() -> None:
             methods(a.method_duration if case != "mass" else 2.0, case)
     if a.no_speed:
         return
-    print("| experiments | fitted | simulations | wall | in the C runs | largest error |")
-    print("|---|---|---|---|---|---|")
+    print("| experiments | fitted | simulations | wall | CPU (all threads) | wall in the C runs "
+          "| largest error |")
+    print("|---|---|---|---|---|---|---|")
     for ts in (1e-3, 2e-3):
         speed(a.duration, ts)
 

@@ -15,7 +15,7 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 def test_the_four_notebooks_exist():
     names = [p.stem for p in NOTEBOOKS]
     assert names == ["01-quick-start", "02-your-own-controller", "03-a-study",
-                     "04-fmu-round-trip"]
+                     "04-fmu-round-trip", "05-calibrate-to-your-rig"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
