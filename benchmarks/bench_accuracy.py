@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ehalab import accuracy as A
+from ehalab.analysis import accuracy as A
 
 SOLVERS = ["extrapolation", "dopri5", "rk4"]
 

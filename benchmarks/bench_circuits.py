@@ -46,9 +46,9 @@ CHILD = r'''
 import ctypes as C, json, sys, time
 import numpy as np
 import ehalab
-from ehalab import _core
-from ehalab.controllers import Builtin
-from ehalab.simulate import Plant
+from ehalab.model import core as _core
+from ehalab.sim.controllers import Builtin
+from ehalab.sim.simulate import Plant
 jobs, repeat = json.loads(sys.argv[1]), int(sys.argv[2])
 out = {}
 for case, ctl in jobs:

@@ -20,10 +20,10 @@ import time
 import numpy as np
 
 import ehalab
-from ehalab import _core
-from ehalab.controllers import Builtin
+from ehalab.model import core as _core
+from ehalab.sim.controllers import Builtin
 
-S = importlib.import_module("ehalab.simulate")  # ehalab.simulate is the function
+S = importlib.import_module("ehalab.sim.simulate")  # ehalab.simulate is the function
 
 
 def one_call(sc):

@@ -49,7 +49,7 @@ def side_by_side(cases, repeat: int = 3) -> dict[str, float]:
     """CPU seconds of one nominal run per case, averaged over its applicable controllers
     with the bench's settings; best of ``repeat`` rounds that alternate the cases."""
     import ehalab
-    from ehalab import bench
+    from ehalab.bench import league as bench
 
     jobs = {c: [(e.builtin, bench._case_overrides(c, e, quick=False)[0])
                 for e in bench.CONTROLLERS if not bench.not_applicable(e.name, c)]
@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     import pandas as pd
 
-    from ehalab import bench
+    from ehalab.bench import league as bench
 
     if a.cost_only:
         runs = pd.read_csv(Path(a.out) / "runs.csv")

@@ -58,11 +58,11 @@ def build(tmp: Path) -> Path:
 
 def record(case: str, ov: dict, tmp: Path, **param_over) -> tuple[Path, np.ndarray, dict]:
     import ehalab
-    import ehalab.controllers
+    import ehalab.sim.controllers
 
     sc = ehalab.load_scenario(case).with_overrides(ov)
     r = ehalab.simulate(sc, "mpc")
-    table = ehalab.controllers.parameters("mpc")
+    table = ehalab.sim.controllers.parameters("mpc")
     vec = dict(zip([t["key"] for t in table], sc.controller_vector("mpc")))
     vec.update(param_over)
     p = np.array(list(vec.values()), dtype=float)

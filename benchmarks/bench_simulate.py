@@ -6,7 +6,7 @@ scipy, against real time, against Hopsan, and against another build of the core
 
 - case3-sine 20 s with PID and AFSMC (10 ms samples, default ``extrapolation``
   solver, rtol 1e-6) against the same closed loop with the same equations as a
-  Python right-hand side (ehalab.refmodel.python_rhs) integrated by scipy's
+  Python right-hand side (ehalab.reference.refmodel.python_rhs) integrated by scipy's
   solve_ivp (LSODA, rtol 1e-6, restarted at every sample like the core):
   goal >= 100x, and >= 4000x real time.
 - benchmarks/scenarios/hopsan-openloop-sine.toml, the open-loop 20 s job that
@@ -88,8 +88,8 @@ def timed(cases, repeat: int, tree: Path | None = None, over: dict | None = None
 def scipy_run(scenario: str, controller: str) -> tuple[float, np.ndarray]:
     """The same closed loop with a Python rhs and solve_ivp (LSODA, rtol 1e-6)."""
     import ehalab
-    from ehalab.controllers import PID, Builtin
-    from ehalab.refmodel import simulate_scipy
+    from ehalab.reference.refmodel import simulate_scipy
+    from ehalab.sim.controllers import PID, Builtin
 
     sc = ehalab.load_scenario(scenario)
     ctrl = PID.from_scenario(sc) if controller == "pid" else Builtin(controller, sc)
@@ -112,7 +112,7 @@ def compare_trees(tree: Path, repeat: int, over: dict) -> None:
     ``tree`` (its defaults), interleaved, best of all rounds, with counts and
     accuracy against the converged reference of this checkout's plant."""
     import ehalab
-    from ehalab import accuracy as A
+    from ehalab.analysis import accuracy as A
 
     new, old = {}, {}
     for _ in range(3):  # interleaved, best of all

@@ -9,8 +9,8 @@ from functools import cache
 
 import pytest
 
-from ehalab import accuracy as A
-from ehalab.scenario import SOLVERS
+from ehalab.analysis import accuracy as A
+from ehalab.model.scenario import SOLVERS
 
 # max |dx| [um], max |dp| [bar] over the compared span, per solver at its defaults
 TOLERANCE = {"extrapolation": (20.0, 0.5), "dopri5": (2.0, 0.1), "rk4": (5.0, 0.1)}

@@ -23,20 +23,20 @@ import pytest
 
 import ehalab
 from conftest import subprocess_env
-from ehalab import metrics
+from ehalab.analysis import metrics
 from ehalab.cli import main
-from ehalab.controllers import Builtin
-from ehalab.scenario import ScenarioError
-from ehalab.simulate import Result, SimulationError
+from ehalab.model.scenario import ScenarioError
+from ehalab.model.units import to_si
+from ehalab.sim.controllers import Builtin
+from ehalab.sim.simulate import Result, SimulationError
 from ehalab.studies import _spec
-from ehalab.units import to_si
 
 SC = "case1-step-100kg"
 SHORT = {"sim.duration": "0.1 s"}
 SHORT_SET = ["-s", "sim.duration=0.1 s"]
 STATE_KEYS = {"x", "v", "p1", "p2", "omega"}
 
-sim_module = importlib.import_module("ehalab.simulate")  # ehalab.simulate is the function
+sim_module = importlib.import_module("ehalab.sim.simulate")  # ehalab.simulate is the function
 
 
 def cli(capsys, *argv):
@@ -78,7 +78,7 @@ def assert_runtime_failure(exc: SimulationError, label: str):
 @pytest.fixture(scope="module")
 def fmu_dir(tmp_path_factory):
     pytest.importorskip("fmpy")
-    from ehalab import fmi
+    from ehalab.fmi import export as fmi
 
     try:
         fmi.binary_path("plant", 2)
@@ -89,14 +89,14 @@ def fmu_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def plant_fmu(fmu_dir):
-    from ehalab import fmi
+    from ehalab.fmi import export as fmi
 
     return fmi.export_plant(fmu_dir / "plant.fmu", 2, with_sources=False)
 
 
 @pytest.fixture(scope="module")
 def renamed_fmu(fmu_dir):
-    from ehalab import fmi
+    from ehalab.fmi import export as fmi
 
     return fmi.export_plant(fmu_dir / "renamed.fmu", 2, names={"p1": "P_cap", "q_pump": "QP"},
                             with_sources=False)
@@ -427,7 +427,7 @@ HUGE = {"sim.duration": "1e7 s", "sim.sample_time": "1e-6 s"}
 
 def test_sample_count_limit_builtin_and_python_controller():
     limit = str(sim_module.MAX_SAMPLES)
-    for ctrl in ("pid", ehalab.controllers.PID):
+    for ctrl in ("pid", ehalab.sim.controllers.PID):
         t0 = time.perf_counter()
         with pytest.raises(ScenarioError, match="limit") as ei:
             ehalab.simulate(SC, ctrl, HUGE)
@@ -450,7 +450,7 @@ def test_sample_count_limit_on_the_cli(capsys):
 # 12. FMU export of a plant or controller the core rejects
 # ---------------------------------------------------------------------------
 def test_export_plant_with_vapour_above_tank(fmu_dir, capsys):
-    from ehalab import fmi
+    from ehalab.fmi import export as fmi
 
     path = fmu_dir / "bad_plant.fmu"
     over = {"plant.fluid.vapour_pressure": 9e4, "plant.tank.pressure": -9e4}
@@ -464,7 +464,7 @@ def test_export_plant_with_vapour_above_tank(fmu_dir, capsys):
 
 
 def test_export_afsmc_with_crossed_membership_bounds(fmu_dir, capsys):
-    from ehalab import fmi
+    from ehalab.fmi import export as fmi
 
     path = fmu_dir / "bad_afsmc.fmu"
     over = {"controller.afsmc.mf_b1": 0.7, "controller.afsmc.mf_b2": 0.5}

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab import bench
-from ehalab.controllers import PID
+from ehalab.bench import league as bench
+from ehalab.sim.controllers import PID
 
 STEP = {"sim.duration": "8 s"}
 

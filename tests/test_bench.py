@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab import bench
+from ehalab.bench import league as bench
 
 
 @pytest.fixture(scope="module")

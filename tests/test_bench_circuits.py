@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab import bench, bench_circuits
-from ehalab.scenario import load_scenario, schema
+from ehalab.bench import circuits as bench_circuits
+from ehalab.bench import league as bench
+from ehalab.model.scenario import load_scenario, schema
 
 
 def test_every_bundled_circuit_has_a_step_and_a_sine_case():
-    from ehalab.circuit import list_circuits
+    from ehalab.model.circuit import list_circuits
 
     got = {}
     for case in bench.CASES:

@@ -13,11 +13,11 @@ import pytest
 
 import ehalab
 from conftest import subprocess_env
-from ehalab import _core
-from ehalab.circuit import CircuitError, list_circuits, load_circuit
-from ehalab.refmodel import CoreRHS
-from ehalab.scenario import ScenarioError, list_scenarios
-from ehalab.simulate import CSV_COLUMNS
+from ehalab.model import core as _core
+from ehalab.model.circuit import CircuitError, list_circuits, load_circuit
+from ehalab.model.scenario import ScenarioError, list_scenarios
+from ehalab.reference.refmodel import CoreRHS
+from ehalab.sim.simulate import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-paper", "valve-cylinder"]
@@ -298,7 +298,7 @@ def test_every_circuit_exports_a_valid_fmu(tmp_path, circuit):
     fmpy = pytest.importorskip("fmpy")
     from fmpy.validation import validate_fmu
 
-    from ehalab import fmi
+    from ehalab.fmi import export as fmi
 
     sc = f"{circuit}-openloop"
     res = ehalab.simulate(sc, overrides={"sim.duration": "0.3 s"})
@@ -341,7 +341,7 @@ def test_studies_take_the_circuit_keys():
 @pytest.mark.parametrize("scenario", ["eha-paper-openloop", "eha-accumulator-openloop",
                                       "eha-double-rod-openloop", "valve-cylinder-openloop"])
 def test_component_transcription_matches_the_c_components(scenario):
-    from ehalab.refcircuit import CircuitRHS
+    from ehalab.reference.refcircuit import CircuitRHS
 
     ov = {"plant.fluid.air_fraction": 0.01, "plant.cylinder.coulomb_friction": "50 N",
           "plant.cylinder.static_friction": "80 N"}

@@ -12,8 +12,9 @@ import pytest
 
 import ehalab
 from conftest import subprocess_env
-from ehalab import _core, metrics
-from ehalab.controllers import PID, Builtin
+from ehalab.analysis import metrics
+from ehalab.model import core as _core
+from ehalab.sim.controllers import PID, Builtin
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -11,11 +11,13 @@ import pytest
 
 docscrape = pytest.importorskip("numpydoc.docscrape")
 
-MODULES = ["ehalab", "ehalab.scenario", "ehalab.simulate", "ehalab.summary", "ehalab.metrics",
-           "ehalab.controllers", "ehalab.linearize", "ehalab.runplot", "ehalab.runfile",
-           "ehalab.columns", "ehalab.example", "ehalab.units", "ehalab.fmi", "ehalab.studies",
-           "ehalab.plots", "ehalab.report", "ehalab.reproduce", "ehalab.paper", "ehalab.refmodel",
-           "ehalab.cli", "ehalab.circuit", "ehalab.summary", "ehalab.studio"]
+MODULES = ["ehalab", "ehalab.model.scenario", "ehalab.sim.simulate", "ehalab.analysis.summary",
+           "ehalab.analysis.metrics", "ehalab.sim.controllers", "ehalab.analysis.linearize",
+           "ehalab.sim.runplot", "ehalab.sim.runfile", "ehalab.model.columns", "ehalab.example",
+           "ehalab.model.units", "ehalab.fmi.export", "ehalab.studies", "ehalab.paper.plots",
+           "ehalab.paper.report", "ehalab.paper.reproduce", "ehalab.paper.claims",
+           "ehalab.reference.refmodel", "ehalab.cli", "ehalab.model.circuit",
+           "ehalab.analysis.summary", "ehalab.studio"]
 
 
 def _public():

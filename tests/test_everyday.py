@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 import ehalab
-from ehalab import metrics
+from ehalab.analysis import metrics
 from ehalab.cli import main
 
 SHORT = {"sim.duration": "4 s"}
@@ -144,8 +144,8 @@ def test_run_plot_to_file(tmp_path, capsys):
 # 6. run files carry their units
 # ---------------------------------------------------------------------------
 def test_every_result_column_has_a_unit():
-    from ehalab.circuit import list_circuits, load_circuit
-    from ehalab.columns import table
+    from ehalab.model.circuit import list_circuits, load_circuit
+    from ehalab.model.columns import table
 
     for name in list_circuits():
         c = load_circuit(name)
@@ -180,7 +180,7 @@ def test_csv_sidecar_and_parquet_metadata(tmp_path):
     schema = pq.read_schema(tmp_path / "r.parquet")
     assert schema.field("p1").metadata[b"unit"] == b"Pa"
     assert json.loads(schema.metadata[b"ehalab"])["units"]["v"] == "m/s"
-    from ehalab.runfile import read_run
+    from ehalab.sim.runfile import read_run
 
     for f in ("r.csv", "r.parquet"):
         data, units, title = read_run(tmp_path / f)
@@ -190,7 +190,7 @@ def test_csv_sidecar_and_parquet_metadata(tmp_path):
 
 
 def test_atomic_write_keeps_the_old_file(tmp_path):
-    from ehalab.runfile import atomic_write
+    from ehalab.sim.runfile import atomic_write
 
     p = tmp_path / "a.txt"
     p.write_text("old")
@@ -364,14 +364,14 @@ def test_report_histogram_of_a_constant_is_at_its_value(tmp_path):
 def test_results_doc_lists_every_column():
     from pathlib import Path
 
-    from ehalab.columns import markdown
+    from ehalab.model.columns import markdown
 
     doc = (Path(__file__).resolve().parents[1] / "docs" / "results.md").read_text()
     assert doc.endswith(markdown())
 
 
 def test_fmu_export_refuses_other_extensions_and_names_its_scenario(tmp_path):
-    from ehalab import fmi
+    from ehalab.fmi import export as fmi
 
     with pytest.raises(ValueError, match=r"ends in \.fmu"):
         fmi.export_plant(tmp_path / "eha.zip")
@@ -384,7 +384,7 @@ def test_fmu_export_refuses_other_extensions_and_names_its_scenario(tmp_path):
 
 
 def test_paper_plots_take_a_bare_result(step_run, tmp_path):
-    from ehalab import plots
+    from ehalab.paper import plots
 
     files = plots.position(step_run, tmp_path / "pos", formats=("png",))
     assert files[0].stat().st_size > 20_000
@@ -396,7 +396,7 @@ def test_extras_all_holds_every_user_extra_and_hints_name_real_extras():
     from pathlib import Path
 
     from ehalab._optional import EXTRAS
-    from ehalab.scenario import tomllib  # tomllib, or tomli before Python 3.11
+    from ehalab.model.scenario import tomllib  # tomllib, or tomli before Python 3.11
 
     meta = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
     extras = meta["project"]["optional-dependencies"]

@@ -29,9 +29,10 @@ import pytest
 
 import ehalab
 from conftest import subprocess_env
-from ehalab import _atomic, fmi
+from ehalab import _atomic
 from ehalab.cli import main
-from ehalab.simulate import SimulationInterrupted
+from ehalab.fmi import export as fmi
+from ehalab.sim.simulate import SimulationInterrupted
 
 SC = "case1-step-100kg"
 SHORT = {"sim.duration": "0.2 s"}
@@ -274,7 +275,7 @@ def test_sigint_mid_python_controller_run_keeps_the_partial_result():
 
 RUN_DRIVER = textwrap.dedent("""
     import importlib, sys
-    s = importlib.import_module("ehalab.simulate")
+    s = importlib.import_module("ehalab.sim.simulate")
     real = s._run_chunked
     def announce(*a):
         print("RUNNING", flush=True)
@@ -372,13 +373,13 @@ def test_symlinked_output_replaces_the_target_keeps_the_link(tmp_path, res, othe
 # ---------------------------------------------------------------------------
 @pytest.fixture
 def no_run(monkeypatch):
-    sim_module = importlib.import_module("ehalab.simulate")  # ehalab.simulate is the function
+    sim_module = importlib.import_module("ehalab.sim.simulate")  # ehalab.simulate is the function
 
     def boom(*a, **k):
         raise AssertionError("the run started before -o was checked")
 
     monkeypatch.setattr(sim_module, "simulate", boom)
-    monkeypatch.setattr("ehalab.scenario.load_scenario", boom)
+    monkeypatch.setattr("ehalab.model.scenario.load_scenario", boom)
 
 
 def test_dangling_symlink_found_first(tmp_path, capsys, no_run):
@@ -402,7 +403,7 @@ def test_read_only_directory_found_first(tmp_path, capsys, no_run):
 
 
 def test_unwritable_fmu_and_reproduce_targets_found_first(tmp_path, capsys, monkeypatch):
-    from ehalab import reproduce
+    from ehalab.paper import reproduce
 
     monkeypatch.setattr(reproduce, "run_cases", lambda *a, **k: pytest.fail("ran"))
     blocker = tmp_path / "file"
@@ -422,10 +423,10 @@ def test_chunked_loop_is_bitwise_one_call(monkeypatch, name, ctrl, chunk_seconds
     bitwise those of a single eha_sim_run call over the run."""
     import ctypes as C
 
-    from ehalab import _core
-    from ehalab.controllers import Builtin
+    from ehalab.model import core as _core
+    from ehalab.sim.controllers import Builtin
 
-    sim_module = importlib.import_module("ehalab.simulate")
+    sim_module = importlib.import_module("ehalab.sim.simulate")
     sc = ehalab.load_scenario(name, {"sim.duration": "1 s"})
 
     def rows(chunked: bool):

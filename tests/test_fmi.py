@@ -19,8 +19,8 @@ fmpy = pytest.importorskip("fmpy")
 
 import ehalab  # noqa: E402
 from conftest import subprocess_env  # noqa: E402
-from ehalab import fmi  # noqa: E402
-from ehalab.controllers import PID  # noqa: E402
+from ehalab.fmi import export as fmi  # noqa: E402
+from ehalab.sim.controllers import PID  # noqa: E402
 
 try:
     fmi.binary_path("plant", 2)
@@ -210,7 +210,7 @@ def _openloop_manual(path):
     sc = ehalab.load_scenario("openloop-speed-profile")
     ts, n = sc["sim.sample_time"], int(round(sc["sim.duration"] / sc["sim.sample_time"])) + 1
     cmd = sc.signal("command")
-    from ehalab import _core
+    from ehalab.model import core as _core
 
     f, md, vr, fmi3 = _open(path)
     _init(f, fmi3, stop=(n - 1) * ts, inputs=[([vr["f_ext"]], [1000.0])])
@@ -258,7 +258,7 @@ def test_manual_loop_closed_loop_python_pid_matches_simulate(plants, v):
     pid = PID.from_scenario(sc)
     pid.reset()
     xs, us = [], []
-    from ehalab.simulate import Measurement
+    from ehalab.sim.simulate import Measurement
 
     for k in range(n):
         t = k * ts

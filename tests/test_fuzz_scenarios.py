@@ -19,8 +19,8 @@ from hypothesis import strategies as st  # noqa: E402
 
 import ehalab  # noqa: E402
 from ehalab.cli import main  # noqa: E402
-from ehalab.scenario import ScenarioError, schema  # noqa: E402
-from ehalab.units import UnitError, to_si  # noqa: E402
+from ehalab.model.scenario import ScenarioError, schema  # noqa: E402
+from ehalab.model.units import UnitError, to_si  # noqa: E402
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab import _core
-from ehalab.controllers import Builtin
-from ehalab.simulate import Plant
+from ehalab.model import core as _core
+from ehalab.sim.controllers import Builtin
+from ehalab.sim.simulate import Plant
 
 ACTIVE = 2  # EHA_COUNT_ACTIVE
 

@@ -136,7 +136,7 @@ def test_hydraulic_mode_cap_line_at_tank():
     wh = math.sqrt(v["plant.fluid.bulk_modulus"] * ar ** 2 / (v["plant.load.mass"] * v2))
     assert sys_.hydraulic_mode.natural_frequency == pytest.approx(wh, rel=0.01)
     assert sys_.operating_point.state["p2"] == pytest.approx(1000 / ar, rel=1e-6)
-    from ehalab.linearize import hand_frequency
+    from ehalab.analysis.linearize import hand_frequency
 
     assert hand_frequency(sc, sys_.operating_point)[0] == pytest.approx(wh, rel=1e-12)
 
@@ -144,7 +144,7 @@ def test_hydraulic_mode_cap_line_at_tank():
 @pytest.mark.parametrize("circuit", ["eha-paper", "eha-accumulator", "eha-double-rod",
                                      "valve-cylinder"])
 def test_every_bundled_circuit_linearises(circuit):
-    from ehalab.linearize import hand_frequency
+    from ehalab.analysis.linearize import hand_frequency
 
     sys_ = ehalab.linearize(f"{circuit}-openloop", at="x=50mm")
     assert sys_.output_labels == ["x", "v", "p1", "p2"]

@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("ehalab.linearize")
+pytest.importorskip("ehalab.analysis.linearize")
 pytest.importorskip("control")
 
-from ehalab import margins  # noqa: E402
-from ehalab.scenario import load_scenario  # noqa: E402
+from ehalab.analysis import margins  # noqa: E402
+from ehalab.model.scenario import load_scenario  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +54,7 @@ def test_paper_pid_is_close_to_its_stability_limit():
 
 
 def test_table_reports_every_entry():
-    from ehalab import bench
+    from ehalab.bench import league as bench
 
     t = margins.table([e for e in bench.CONTROLLERS if e.name in ("pid-paper", "asmc-paper",
                                                                   "adrc")])

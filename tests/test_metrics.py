@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from scipy.optimize import brentq
 
-from ehalab import metrics
+from ehalab.analysis import metrics
 
 # ---------------------------------------------------------------------------
 # Analytic reference responses

@@ -15,8 +15,8 @@ from scipy.linalg import expm
 from scipy.optimize import lsq_linear
 
 import ehalab
-from ehalab import _core
-from ehalab.controllers import Builtin
+from ehalab.model import core as _core
+from ehalab.sim.controllers import Builtin
 
 _dp = C.POINTER(C.c_double)
 _lib = _core.lib

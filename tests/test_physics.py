@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab import _core
-from ehalab.refmodel import PAPER_STATES, CoreRHS, python_rhs
+from ehalab.model import core as _core
+from ehalab.reference.refmodel import PAPER_STATES, CoreRHS, python_rhs
 
 RPM = 2 * math.pi / 60
 

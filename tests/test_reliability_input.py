@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab import fmi
 from ehalab.cli import main
-from ehalab.scenario import ScenarioError, relief_hold, start_warnings
-from ehalab.simulate import SimulationError
-from ehalab.units import MAX_POWER, UnitError, to_si
+from ehalab.fmi import export as fmi
+from ehalab.model.scenario import ScenarioError, relief_hold, start_warnings
+from ehalab.model.units import MAX_POWER, UnitError, to_si
+from ehalab.sim.simulate import SimulationError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -72,7 +72,7 @@ def test_expression_message_says_what_is_read():
     ("1 kg*m**2", "kg*m**2"), ("0.43 rpm/mm", "rad/s/m"), ("5 µm", "m"),
 ])
 def test_number_with_unit_matches_pint(text, unit):
-    assert to_si(text, unit) == pytest.approx(ehalab.units.ureg.Quantity(text).to(unit).magnitude,
+    assert to_si(text, unit) == pytest.approx(ehalab.model.units.ureg.Quantity(text).to(unit).magnitude,
                                               rel=1e-12)
 
 
@@ -349,7 +349,7 @@ def test_fmu_instantiate_failure_reports_log_and_cleans(tmp_path, monkeypatch, f
 # ---------------------------------------------------------------------------
 @pytest.mark.parametrize("dpi", ["0", "-1", "nan", "1e5", "inf"])
 def test_reproduce_dpi_checked_before_runs(capsys, tmp_path, monkeypatch, dpi):
-    from ehalab import reproduce
+    from ehalab.paper import reproduce
 
     def boom(*a, **k):
         raise AssertionError("a run started before the options were checked")
@@ -360,7 +360,7 @@ def test_reproduce_dpi_checked_before_runs(capsys, tmp_path, monkeypatch, dpi):
 
 
 def test_reproduce_bad_case_and_format_checked_first(tmp_path, monkeypatch):
-    from ehalab import reproduce
+    from ehalab.paper import reproduce
 
     monkeypatch.setattr(reproduce, "run_cases", lambda *a, **k: pytest.fail("ran"))
     with pytest.raises(ValueError, match="case 'nope'"):
@@ -403,7 +403,7 @@ def test_utf8_bom_accepted(tmp_path):
 
 
 def test_huge_array_refused_before_conversion(monkeypatch):
-    from ehalab import scenario
+    from ehalab.model import scenario
 
     calls = []
     real = scenario.to_si
@@ -421,7 +421,7 @@ def test_huge_array_refused_before_conversion(monkeypatch):
 
 
 def test_huge_scenario_file_refused_unparsed(tmp_path, monkeypatch):
-    from ehalab import scenario
+    from ehalab.model import scenario
 
     p = tmp_path / "big.toml"
     p.write_text("[reference]\nvalues = [" + ",".join(["1"] * 600_000) + "]\n")
@@ -455,7 +455,7 @@ def test_fmu_plant_loop_controller_faults_and_ctrl_c(tmp_path):
     import os
     import signal
 
-    from ehalab.simulate import SimulationInterrupted
+    from ehalab.sim.simulate import SimulationInterrupted
 
     fmu = fmi.export_plant(tmp_path / "p.fmu", 2, SC)
     pattern = tempfile.gettempdir() + "/ehalab-fmu-*"

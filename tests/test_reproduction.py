@@ -15,8 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from ehalab import metrics, paper
-from ehalab.reproduce import FIGURES, range_runner, run_cases
+from ehalab.analysis import metrics
+from ehalab.paper import claims as paper
+from ehalab.paper.reproduce import FIGURES, range_runner, run_cases
 
 C1, C1H, C2, C3, C4 = paper.C1, paper.C1H, paper.C2, paper.C3, paper.C4
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 import ehalab
-from ehalab import _core
-from ehalab.scenario import reference_markdown, schema
+from ehalab.model import core as _core
+from ehalab.model.scenario import reference_markdown, schema
 
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN_KEYS = ["plant.load.mass", "plant.fluid.bulk_modulus", "plant.pump.displacement",
@@ -19,7 +19,7 @@ def test_reference_doc_matches_schema():
     doc = (ROOT / "docs" / "scenario-reference.md").read_text()
     assert doc == reference_markdown(), "regenerate: ehalab keys --markdown > docs/..."
     documented = set(re.findall(r"^\| `([^`]+)` \|", doc, flags=re.M))
-    from ehalab.circuit import list_circuits
+    from ehalab.model.circuit import list_circuits
 
     assert documented == set().union(*(schema(c) for c in list_circuits()))
 

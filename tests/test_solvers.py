@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab.controllers import PID
-from ehalab.refmodel import simulate_scipy
+from ehalab.reference.refmodel import simulate_scipy
+from ehalab.sim.controllers import PID
 
 SOLVERS = [("rk4", {}), ("dopri5", {}), ("extrapolation", {})]
 

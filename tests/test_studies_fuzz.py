@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import ehalab
 from ehalab import studies
-from ehalab.scenario import schema
+from ehalab.model.scenario import schema
 
 KEYS = [k for k, v in schema().items() if v.kind in ("float", "int", "str")]
 KEYS += ["reference.values[0]", "reference.values[ 01 ]", "reference.times[7]", "load.values",

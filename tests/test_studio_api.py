@@ -23,7 +23,7 @@ import httpx  # noqa: E402
 import ehalab  # noqa: E402
 from conftest import subprocess_env  # noqa: E402
 from ehalab import studies  # noqa: E402
-from ehalab.scenario import schema  # noqa: E402
+from ehalab.model.scenario import schema  # noqa: E402
 from ehalab.studio import Limits, api, background  # noqa: E402
 
 
@@ -82,7 +82,7 @@ def test_forms_list_every_schema_key(client):
 
 
 def test_circuits_are_picked_from_the_bundled_ones(client, tmp_path):
-    from ehalab.circuit import list_circuits
+    from ehalab.model.circuit import list_circuits
 
     for name in list_circuits():
         st = client.get(f"/api/scenario?name=case3-sine&circuit={name}").json()

@@ -165,7 +165,7 @@ def test_page_draws_the_scenario_with_the_api_numbers(page):
     assert set(cells) == set(m)
     assert float(cells["iae"][2]) == pytest.approx(m["iae"], rel=1e-4)
     # every afsmc gain of the schema has a field (forms built from the schema)
-    keys = {k for k in ehalab.scenario.schema() if k.startswith("controller.afsmc.")}
+    keys = {k for k in ehalab.model.scenario.schema() if k.startswith("controller.afsmc.")}
     shown = set(page.execute_script("return [...document.querySelectorAll('.field')]"
                                     ".map(f => f.dataset.key)"))
     assert keys <= shown and "plant.load.mass" in shown and "reference.kind" in shown

@@ -8,8 +8,8 @@ import json
 
 import pytest
 
-from ehalab import units
-from ehalab.units import UnitError, registry, to_si
+from ehalab.model import units
+from ehalab.model.units import UnitError, registry, to_si
 
 CASES = [("24 cc/rev", "m**3/rad"), ("0.43 rpm/mm", "rad/s/m"), ("0.06 rpm/(mm/s)", "rad/s/(m/s)"),
          ("1.5 GPa", "Pa"), ("-3e-2 mm", "m"), ("2.5 cm**2", "m**2"), ("1000 N*s/m", "N*s/m"),

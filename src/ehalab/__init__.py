@@ -8,9 +8,9 @@ The one obvious call is :func:`simulate`::
     df = res.to_dataframe()
 """
 
-from .linearize import linearize, operating_point
-from .scenario import Scenario, ScenarioError, list_scenarios, load_scenario
-from .simulate import Controller, Measurement, Result, SimulationError, SimulationInterrupted, simulate
+from .analysis.linearize import linearize, operating_point
+from .model.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
+from .sim.simulate import Controller, Measurement, Result, SimulationError, SimulationInterrupted, simulate
 
 __version__ = "0.1.0"
 

@@ -13,8 +13,8 @@ __all__ = ["main"]
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
-    from .scenario import load_scenario
-    from .simulate import check_output_path, simulate
+    from .model.scenario import load_scenario
+    from .sim.simulate import check_output_path, simulate
 
     if a.output:  # before any work: an unwritable -o must not cost a run
         check_output_path(a.output)
@@ -51,7 +51,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 
 def _plot_out(data, signals, path, title: str, units=None) -> None:
-    from . import runplot
+    from .sim import runplot
 
     if path:
         runplot.save_figure(runplot.figure(data, signals, units, title), path)
@@ -65,8 +65,8 @@ def _signals(text: str | None) -> list[str] | None:
 
 
 def _cmd_plot(a: argparse.Namespace) -> int:
-    from .runfile import read_run
-    from .runplot import check_figure_path
+    from .sim.runfile import read_run
+    from .sim.runplot import check_figure_path
 
     if a.output:
         check_figure_path(a.output)
@@ -76,7 +76,7 @@ def _cmd_plot(a: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(a: argparse.Namespace) -> int:
-    from .scenario import bundled_text, list_scenarios, scenario_descriptions
+    from .model.scenario import bundled_text, list_scenarios, scenario_descriptions
 
     if a.action == "show":
         if not a.name:
@@ -93,7 +93,7 @@ def _cmd_scenarios(a: argparse.Namespace) -> int:
 
 
 def _cmd_keys(a: argparse.Namespace) -> int:
-    from .scenario import reference_markdown, schema
+    from .model.scenario import reference_markdown, schema
 
     if a.markdown:
         print(reference_markdown(), end="")
@@ -183,7 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_studio(sub)
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
-    for mod in ("circuit", "reproduce", "fmi", "studies", "bench", "linearize", "example"):
+    for mod in ("model.circuit", "paper.reproduce", "fmi.export", "studies", "bench.league",
+                "analysis.linearize", "example"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])
         except ImportError:
@@ -245,8 +246,8 @@ def main(argv: list[str] | None = None) -> int:
         Arguments (default: ``sys.argv[1:]``); ``--debug`` may stand anywhere.
     """
     from ._optional import hint
-    from .scenario import ScenarioError
-    from .simulate import SimulationError
+    from .model.scenario import ScenarioError
+    from .sim.simulate import SimulationError
 
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or bool(os.environ.get("EHALAB_DEBUG"))

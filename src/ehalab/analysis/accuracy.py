@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scenario import list_scenarios, load_scenario
-from .simulate import simulate
+from ..model.scenario import list_scenarios, load_scenario
+from ..sim.simulate import simulate
 
 __all__ = ["CONVERGED_P", "CONVERGED_X", "APPROACH_S", "Accuracy", "bundled_cases", "reference", "compare",
            "markdown"]

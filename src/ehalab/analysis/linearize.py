@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, _areas, load_scenario
-from .units import UnitError, to_si
+from ..model import core as _core
+from ..model.scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, _areas, load_scenario
+from ..model.units import UnitError, to_si
 
 __all__ = ["linearize", "operating_point", "OperatingPoint", "HydraulicMode", "hydraulic_mode",
            "hand_frequency", "bode_figure", "ValveState", "UNITS", "INPUTS", "OUTPUTS"]
@@ -278,7 +278,7 @@ def _valves(rhs: _RHS, y: np.ndarray, u: float, f: float, sc: Scenario) -> tuple
 def _run_to(sc: Scenario, controller: Any, t_at: float) -> tuple[float, np.ndarray, float]:
     """Run the closed loop (as :func:`ehalab.simulate`) to the sample nearest
     ``t_at``: its time, full state and the command computed there."""
-    from .simulate import (
+    from ..sim.simulate import (
         Plant,
         _make_python_controller,
         checked_internals,
@@ -296,7 +296,7 @@ def _run_to(sc: Scenario, controller: Any, t_at: float) -> tuple[float, np.ndarr
     if controller is None:
         controller = sc["default_controller"]
     if isinstance(controller, str) and controller in BUILTIN_CONTROLLERS:
-        from .controllers import Builtin
+        from ..sim.controllers import Builtin
 
         ctrl: Any = Builtin(controller, sc)
     else:
@@ -539,7 +539,7 @@ def bode_figure(sys: Any, outputs: tuple[str, ...] = ("x", "p1")):
         Magnitude (in the output's unit per rad/s, logarithmic) and phase [deg]
         over frequency [Hz], the hydraulic natural frequency marked.
     """
-    from .runplot import new_figure
+    from ..sim.runplot import new_figure
 
     wh = sys.hydraulic_mode.natural_frequency
     w = np.logspace(math.log10(wh) - 3, math.log10(wh) + 2, 800)
@@ -577,7 +577,7 @@ def _cmd_linearize(a) -> int:
         np.set_printoptions(precision=5, linewidth=110)
         print(sys)
     if a.bode:
-        from .runplot import check_figure_path, save_figure
+        from ..sim.runplot import check_figure_path, save_figure
 
         check_figure_path(a.bode)
         save_figure(bode_figure(sys), a.bode)

@@ -115,7 +115,7 @@ def controller_ss(name: str, scenario, op, dt: float, params: dict | None = None
     """
     import control
 
-    from .controllers import Builtin
+    from ..sim.controllers import Builtin
 
     ctrl = Builtin(name, scenario, params, dt)
     ctrl.reset()
@@ -199,7 +199,7 @@ def loop(name: str, scenario=OPERATING_SCENARIO, params: dict | None = None,
     """
     import control
 
-    from .scenario import load_scenario
+    from ..model.scenario import load_scenario
 
     sc = load_scenario(scenario, overrides)
     dt = sc["sim.sample_time"]
@@ -333,6 +333,6 @@ def bode_figure(m: dict, path: str | Path) -> Path | None:
     a2.grid(True, which="both", alpha=0.3)
     a1.legend(fontsize=8, ncol=3)
     fig.tight_layout()
-    from .bench_report import savefig
+    from ..bench.report import savefig
 
     return savefig(fig, path)

@@ -112,7 +112,7 @@ def steady_window_start(scenario) -> float:
 
 
 def _step(s: Summary, res) -> None:
-    from .paper import step_results, step_segments
+    from ..paper.claims import step_results, step_segments
 
     sis = step_results(res)
     for si, (ts, x0, xf, _) in zip(sis, step_segments(res.scenario)):

@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 from functools import cache
 
-from .scenario import _areas, _load_at_start, load_scenario, schema
+from ..model.scenario import _areas, _load_at_start, load_scenario, schema
 
 __all__ = ["Nominal", "MODELS", "NOMINAL_KEYS", "PAPER_CIRCUIT", "actuator", "nominal_model",
            "not_applicable", "circuit_overrides", "command_power"]
@@ -236,7 +236,7 @@ def not_applicable(entry, case: str) -> str | None:
 
 def command_power(key: str, unit: str) -> int:
     """Power of the command unit (rad/s) in a controller key's unit: 0 for frequencies."""
-    from .units import _angle_power, _unit
+    from ..model.units import _angle_power, _unit
 
     name = key.rsplit(".", 1)[1]
     if name.startswith("omega") or "bandwidth" in name:

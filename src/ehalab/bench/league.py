@@ -238,7 +238,7 @@ def _entry(name: str) -> Entry:
 
 @cache
 def _is_step(case: str) -> bool:
-    from .scenario import load_scenario
+    from ..model.scenario import load_scenario
 
     return load_scenario(case)["reference.kind"] == "steps"
 
@@ -246,7 +246,7 @@ def _is_step(case: str) -> bool:
 @cache
 def _case_info(case: str) -> tuple[float, frozenset]:
     """Duration [s] and scenario keys of a case."""
-    from .scenario import load_scenario, schema
+    from ..model.scenario import load_scenario, schema
 
     sc = load_scenario(case)
     return sc["sim.duration"], frozenset(schema(sc.circuit))
@@ -255,7 +255,7 @@ def _case_info(case: str) -> tuple[float, frozenset]:
 def _case_overrides(case: str, entry: Entry, quick: bool) -> tuple[dict, float | None]:
     """Overrides of a case for a controller, and its metrics window start (the second
     half of a sine case's run)."""
-    from .bench_circuits import circuit_overrides
+    from .circuits import circuit_overrides
 
     ov = dict(entry.gains)
     step = _is_step(case)
@@ -279,7 +279,7 @@ def case_variants(case: str, variants: Sequence[Variant] | None = None) -> list[
 def mc_dists(case: str) -> list[str]:
     """The Monte Carlo of a case: :data:`MC_DISTS` on its circuit's keys and
     :data:`MC_CIRCUIT_DISTS` of its circuit."""
-    from .bench_circuits import nominal_model
+    from .circuits import nominal_model
 
     keys = _case_info(case)[1]
     return ([d for d in MC_DISTS if d.split("=")[0] in keys]
@@ -288,7 +288,7 @@ def mc_dists(case: str) -> list[str]:
 
 def not_applicable(name: str, case: str) -> str | None:
     """Why bench controller ``name`` does not apply to ``case`` (one line), or None."""
-    from .bench_circuits import not_applicable as na
+    from .circuits import not_applicable as na
 
     return na(_entry(name), case)
 
@@ -321,7 +321,7 @@ def _study_path(out: Path, case: str, e: Entry, what: str) -> Path:
 
 
 def _run_job(job, out: Path, executor, resume: bool, seed: int):
-    from . import studies
+    from .. import studies
 
     kind, case, e, v, ov, t0, _ = job
     what = v.name if kind == "sweep" else "montecarlo"
@@ -380,7 +380,7 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     dict
         The league (as written to ``league.json``), with ``files`` and ``elapsed_s``.
     """
-    from . import studies
+    from .. import studies
 
     t_begin = time.perf_counter()
     out = Path(out)
@@ -427,12 +427,12 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     lg["controllers"] = {e.name: {"builtin": e.builtin, "label": e.label, "paper": e.paper,
                                   "gains": e.gains} for e in CONTROLLERS if e.name in names}
     if margins:
-        from . import margins as mg
+        from ..analysis import margins as mg
 
         lg["margins"] = mg.table([_entry(n) for n in names])
     lg["new_runs"] = new_runs
     lg["elapsed_s"] = time.perf_counter() - t_begin
-    from . import bench_report
+    from . import report as bench_report
 
     lg["files"] = bench_report.write(out, lg, runs)
     return lg
@@ -478,7 +478,7 @@ def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False
         (SI); each case its ``circuit``, ``nominal_model``, ``variants`` and
         ``mc_dists``.
     """
-    from .bench_circuits import nominal_model
+    from .circuits import nominal_model
 
     out: dict = {"cases": {}}
     for case in cases:
@@ -556,7 +556,7 @@ def tune_gains(names: Sequence[str] | None = None, trials: int | None = None,
     dict
         ``{name: {gain: value}}`` (SI), to paste into :data:`TUNED`.
     """
-    from . import studies
+    from .. import studies
 
     out = {}
     for name in names or list(TUNING["params"]):
@@ -584,7 +584,7 @@ def _cmd_bench(a) -> int:
         g = tune_gains(workers=a.workers, executor=a.executor, progress=not a.no_progress)
         text = json.dumps(g, indent=1)
         if a.out:
-            from ._atomic import write_text
+            from .._atomic import write_text
 
             Path(a.out).mkdir(parents=True, exist_ok=True)
             write_text(Path(a.out) / "tuned.json", text)

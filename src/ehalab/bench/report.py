@@ -10,7 +10,7 @@ import math
 from html import escape
 from pathlib import Path
 
-from ._atomic import atomic_path, write_text
+from .._atomic import atomic_path, write_text
 
 __all__ = ["write", "league_markdown", "savefig"]
 
@@ -179,7 +179,7 @@ def write(out: Path, lg: dict, runs) -> dict:
             figs[case] = _plot_case(case, c, out / "figures" / f"league-{case}.png")
     bode = None
     if lg.get("margins", {}).get("rows"):
-        from . import margins
+        from ..analysis import margins
 
         bode = margins.bode_figure(lg["margins"], out / "figures" / "margins-bode.png")
     md = league_markdown(lg)

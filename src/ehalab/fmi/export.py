@@ -37,10 +37,10 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from . import _core
-from ._atomic import atomic_path, check_writable
-from .controllers import Builtin
-from .scenario import BUILTIN_CONTROLLERS, SOLVERS, Scenario, load_scenario
+from .._atomic import atomic_path, check_writable
+from ..model import core as _core
+from ..model.scenario import BUILTIN_CONTROLLERS, SOLVERS, Scenario, load_scenario
+from ..sim.controllers import Builtin
 
 __all__ = ["export_plant", "export_controller", "simulate_fmu_plant", "plant_variables",
            "controller_variables", "instantiation_token", "binary_path", "CONTROLLER_MODELS",
@@ -102,7 +102,7 @@ PLANT_SIGNALS = {"inputs": [n for n, _, _ in PLANT_INPUTS],
                              "vol_pump_abs", "vol_pocv1", "vol_pocv2", "vol_relief1",
                              "vol_relief2", "vol_leak", "energy_pump", "vol_ref1", "vol_ref2"]}
 
-_HERE = Path(__file__).resolve().parent
+_HERE = Path(__file__).resolve().parents[1]  # the package folder (fmu_bin/, fmu_src/, csrc/)
 
 
 # --------------------------------------------------------------------------
@@ -252,7 +252,7 @@ def fmi_unit(unit: str) -> str:
 
 @cache
 def _base_unit(unit: str) -> tuple[dict[str, int], float]:
-    from .units import registry
+    from ..model.units import registry
 
     q = registry().Quantity(1.0, unit).to_base_units()
     exps: dict[str, int] = {}
@@ -286,7 +286,7 @@ def _fmt(x: float | int) -> str:
 
 def _model_description(fmi: int, model: str, vars_: list[Var], names: dict[str, str],
                        sources: list[str], scenario: Scenario, description: str) -> bytes:
-    from . import __version__
+    from .. import __version__
 
     ident = f"ehalab_{model}"
     token = instantiation_token(model)
@@ -625,7 +625,7 @@ def export_plant(path: str | Path, fmi_version: int = 2, scenario: Any = None,
         ``path``.
     """
     sc = _resolve_scenario(scenario, overrides)
-    from .simulate import Plant
+    from ..sim.simulate import Plant
 
     Plant(sc)  # the core's own checks (cross-parameter limits, solver) before writing
     desc = sc.circuit.description or sc.circuit.name
@@ -931,7 +931,7 @@ def simulate_fmu_plant(scenario: Any, controller: Any, plant_path: str | Path,
         (``v`` and ``a`` are then estimated by backward differences for the
         controller, ``p1``, ``p2``, ``omega`` given as 0).
     """
-    from .simulate import (
+    from ..sim.simulate import (
         Result,
         SimulationError,
         _make_python_controller,
@@ -963,7 +963,7 @@ def simulate_fmu_plant(scenario: Any, controller: Any, plant_path: str | Path,
     prev_x = prev_v = None
     t = 0.0
     try:
-        from .simulate import Measurement
+        from ..sim.simulate import Measurement
 
         reset_controller(ctrl, label)
         try:

@@ -30,7 +30,7 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
-from . import _core
+from . import core as _core
 from .units import UnitError, to_si
 
 if sys.version_info >= (3, 11):

@@ -18,7 +18,7 @@ import numpy as np
 __all__ = ["lib", "Model", "component_classes", "ctrl_table", "CTRL_TYPES", "Signal",
            "status_name", "SIG_KINDS"]
 
-_HERE = Path(__file__).resolve().parent
+_HERE = Path(__file__).resolve().parents[1]  # the package folder, where pip installs the library
 
 
 def _find_library() -> Path:

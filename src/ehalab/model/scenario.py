@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import core as _core
 from .circuit import DEFAULT_CIRCUIT, Circuit, CircuitError, load_circuit
 from .units import UnitError, to_si
 

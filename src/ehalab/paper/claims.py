@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import metrics
+from ..analysis import metrics
 
 __all__ = ["Case", "Claim", "Outcome", "Range", "STATUSES", "CASES", "CLAIMS", "evaluate",
            "evaluate_all", "check_ranges", "counts", "headline", "step_segments",
@@ -837,7 +837,7 @@ Runner = Callable[[str, Mapping[str, float]], Runs]
 
 
 def _at(claim: Claim, runner: Runner, key: str, value: float) -> tuple[bool, str]:
-    from .simulate import SimulationError
+    from ..sim.simulate import SimulationError
 
     try:
         runs: dict = {}

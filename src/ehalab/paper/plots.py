@@ -32,7 +32,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ._atomic import atomic_path  # noqa: E402
+from .._atomic import atomic_path  # noqa: E402
 
 __all__ = ["STYLE", "COLORS", "position", "tracking_error", "pressures", "load_force",
            "estimated_f", "fuzzy_parameter", "control_signals", "save"]

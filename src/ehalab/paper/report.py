@@ -12,8 +12,8 @@ import datetime as _dt
 from html import escape
 from pathlib import Path
 
-from . import paper
-from ._atomic import write_text
+from .._atomic import write_text
+from . import claims as paper
 
 __all__ = ["write_report", "render"]
 

@@ -27,8 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, metrics, paper
-from ._atomic import check_writable, write_text
+from .. import __version__
+from .._atomic import check_writable, write_text
+from ..analysis import metrics
+from . import claims as paper
 
 __all__ = ["FIGURES", "FigureSpec", "run_cases", "select_cases", "metrics_rows",
            "make_figures", "reproduce", "add_cli"]
@@ -148,8 +150,8 @@ def run_cases(cases: Sequence[str] | None = None, progress: bool = False) -> dic
     dict
         ``{(scenario, controller): Result}`` in run order.
     """
-    from .scenario import load_scenario
-    from .simulate import simulate
+    from ..model.scenario import load_scenario
+    from ..sim.simulate import simulate
 
     names = select_cases(cases)
     jobs = [(n, c) for n in names for c in load_scenario(n)["compare"]]
@@ -457,8 +459,8 @@ def add_cli(subparsers) -> None:
 def range_runner(progress: bool = False):
     """A cached :data:`ehalab.paper.Runner`: ``runner(case, overrides)`` runs
     every controller the case compares with the overrides applied."""
-    from .scenario import load_scenario
-    from .simulate import simulate
+    from ..model.scenario import load_scenario
+    from ..sim.simulate import simulate
 
     cache: dict = {}
 

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .circuit import Circuit
+from ..model.circuit import Circuit
 
 __all__ = ["CircuitRHS"]
 
@@ -78,7 +78,7 @@ class CircuitRHS:
                 comps.append((w[1], w[2], w[3], dict(zip(_PORTS[w[1]], w[4:], strict=True))))
             elif w and w[0] == "key":
                 keys[(w[1], w[2])] = w[3]
-        from .circuit import components
+        from ..model.circuit import components
 
         lib = components()
         self.comps = []

@@ -13,9 +13,9 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import _core
-from .scenario import Scenario, load_scenario
-from .simulate import Measurement
+from ..model import core as _core
+from ..model.scenario import Scenario, load_scenario
+from ..sim.simulate import Measurement
 
 __all__ = ["CoreRHS", "python_rhs", "simulate_scipy", "PAPER_STATES"]
 

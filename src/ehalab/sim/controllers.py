@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from . import _core
+from ..model import core as _core
 from .simulate import Measurement
 
 __all__ = ["builtin_controllers", "parameters", "PID", "Builtin"]

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .columns import table
+from ..model.columns import table
 
 __all__ = ["atomic_write", "write_csv_text", "write_parquet", "read_run", "sidecar_path"]
 
@@ -38,7 +38,7 @@ def atomic_write(path: str | Path, write: Callable[[Path], Any]) -> Path:
         ``path``; on any failure the earlier file (if any) is left untouched and
         the temporary file removed.
     """
-    from ._atomic import atomic_path
+    from .._atomic import atomic_path
 
     with atomic_path(path) as tmp:
         write(Path(tmp))
@@ -90,7 +90,7 @@ def write_csv_text(path: str | Path, text: str, columns: list[str], title: str =
     """
     path = Path(path)
     meta = _metadata(list(columns), title, path.name, circuit)
-    from ._atomic import write_text
+    from .._atomic import write_text
 
     write_text(path, text)
     write_text(sidecar_path(path), json.dumps(meta, indent=1) + "\n")
@@ -112,7 +112,7 @@ def write_parquet(df, path: str | Path, title: str = "", circuit=None) -> Path:
     circuit : Circuit, optional
         The run's circuit (units of its outputs; default ``eha-paper``).
     """
-    from ._optional import require
+    from .._optional import require
 
     pa = require("pyarrow", "io")
     import pyarrow.parquet as pq
@@ -171,7 +171,7 @@ def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str], s
                 if col.get("name") in units:
                     units[col["name"]] = col.get("schema:unitText", "")
     elif ext == ".parquet":
-        from ._optional import require
+        from .._optional import require
 
         require("pyarrow", "io")
         import pyarrow.parquet as pq

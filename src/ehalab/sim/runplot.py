@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .columns import unit as column_unit
+from ..model.columns import unit as column_unit
 from .runfile import atomic_write
 
 __all__ = ["DEFAULT_SIGNALS", "PANELS", "figure", "new_figure", "draw", "save_figure", "check_figure_path",

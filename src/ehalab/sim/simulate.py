@@ -18,9 +18,9 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from . import _core
-from ._atomic import atomic_path, check_writable
-from .scenario import (
+from .._atomic import atomic_path, check_writable
+from ..model import core as _core
+from ..model.scenario import (
     BUILTIN_CONTROLLERS,
     SOLVERS,
     Scenario,
@@ -280,7 +280,7 @@ class Result:
         t_start : float, optional
             Start of the evaluation window [s].
         """
-        from . import metrics
+        from ..analysis import metrics
 
         d = self.data
         # the hydraulic energy needs pressures and pump flow (a third-party plant FMU
@@ -295,7 +295,7 @@ class Result:
         step: overshoot, settling and rise time, steady error; sine: steady
         max ``|e|`` and RMSE; open loop: speeds and pressures. ``print(res.summary())``;
         ``.values()`` gives the figures in SI units, ``.steps`` each step's."""
-        from .summary import summarize
+        from ..analysis.summary import summarize
 
         return summarize(self)
 
@@ -316,7 +316,7 @@ class Result:
         matplotlib.figure.Figure
             The figure (shown inline in a notebook).
         """
-        from .columns import units_of
+        from ..model.columns import units_of
         from .runplot import figure, save_figure
 
         fig = figure(self.data, signals, units_of(list(self.data), self.scenario.circuit),
@@ -532,7 +532,7 @@ def _state_text(state: dict[str, float]) -> str:
     return ", ".join(f"{k} = {v:.6g} {units.get(k, '')}".rstrip() for k, v in state.items())
 
 
-_PKG = str(Path(__file__).resolve().parent)
+_PKG = str(Path(__file__).resolve().parents[1])  # all of ehalab, not only sim/
 
 
 def user_frame(exc: BaseException) -> str:
@@ -757,7 +757,7 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
             f"({MAX_SAMPLES * len(sc.circuit.columns) * 8 / 1e9:.1f} GB of results): shorten the run or "
             "sample less often")
     if plant is not None:
-        from .fmi import simulate_fmu_plant
+        from ..fmi.export import simulate_fmu_plant
 
         return simulate_fmu_plant(sc, controller, plant, mapping)
     pl = Plant(sc)

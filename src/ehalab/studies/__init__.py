@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core
-from ..scenario import Scenario, ScenarioError, load_scenario
-from ..scenario import _schema as _scenario_schema
+from ..model import core as _core
+from ..model.scenario import Scenario, ScenarioError, load_scenario
+from ..model.scenario import _schema as _scenario_schema
 from ._batch import METRIC_UNITS, METRICS, Task, batch_run, prepare, run_task
 from ._exec import (
     EXECUTORS,

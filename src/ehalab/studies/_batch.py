@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core
-from ..scenario import SOLVERS, Scenario, ScenarioError, _convert, _schema
-from ..simulate import _failure_message
+from ..model import core as _core
+from ..model.scenario import SOLVERS, Scenario, ScenarioError, _convert, _schema
+from ..sim.simulate import _failure_message
 from ._spec import _INDEXED, canonical_key
 
 __all__ = ["Task", "run_task", "METRICS", "METRIC_UNITS", "prepare", "batch_run"]
@@ -149,7 +149,7 @@ def prepare(base: Scenario, changes: dict[str, Any]) -> Scenario:
 
 
 def _scalar_key(k):
-    from ..scenario import Key
+    from ..model.scenario import Key
 
     return Key(k.key, k.unit, 0.0, None, None, k.doc)
 

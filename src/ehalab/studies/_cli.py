@@ -106,7 +106,7 @@ def _cmd_tune(a: argparse.Namespace) -> int:
                samples=a.samples, aggregate=a.aggregate, **_kw(a))
     rc = _finish(res)
     if a.write_scenario and res.best_params:
-        from ..runfile import atomic_write
+        from ..sim.runfile import atomic_write
 
         text = (f"# {res.spec['scenario_name']} with the best {res.spec['objective']} of "
                 f"{len(res.df.drop_duplicates('trial'))} trials of ehalab tune\n"

@@ -14,7 +14,7 @@ import hashlib
 import json
 from typing import Any
 
-from ..scenario import Scenario
+from ..model.scenario import Scenario
 
 __all__ = ["LABELS", "resolved", "identity", "digest", "differences"]
 

@@ -297,7 +297,7 @@ def make_report(res, outdir: str | Path, metric: str | None = None) -> Path:
     cols = [c for c in METRICS if c in ok]
     stats = ok[cols].describe(percentiles=[0.05, 0.5, 0.95]).T if len(ok) else None
     bad = df[df["status"] != "ok"][["run", "status", "error"]].head(50) if len(df) else None
-    from ..report import CSS
+    from ..paper.report import CSS
 
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
              f"</title><style>{CSS}</style></head><body>",

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import Key, ScenarioError, _schema
-from ..units import UnitError, to_si
+from ..model.scenario import Key, ScenarioError, _schema
+from ..model.units import UnitError, to_si
 
 __all__ = ["Axis", "Dist", "TuneParam", "Spaced", "parse_vary", "parse_dist", "parse_param",
            "key_info", "canonical_key", "check_runs", "run_seed", "draw", "MAX_RUNS", "INT_MAX"]

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import (
+from ..model.scenario import (
     BUILTIN_CONTROLLERS,
     Key,
     Scenario,
@@ -161,7 +161,7 @@ class Catalogue:
 
     def circuits(self) -> list[str]:
         """The circuits the page may pick: the bundled ones and those the scenarios name."""
-        from ..circuit import list_circuits
+        from ..model.circuit import list_circuits
 
         named = [sc["circuit"] for sc in self._cache.values()]
         return list(dict.fromkeys([*list_circuits(), *named]))
@@ -372,7 +372,7 @@ def _clean(m: dict[str, Any]) -> dict[str, float | None]:
 def run_one(sc: Scenario, controller: str):
     """``ehalab.simulate`` of one controller; a failed run becomes a StudioError (422)
     naming the time and state."""
-    from ..simulate import SimulationError, simulate
+    from ..sim.simulate import SimulationError, simulate
 
     try:
         return simulate(sc, controller)

@@ -8,7 +8,7 @@ from typing import IO
 
 import matplotlib.pyplot as plt
 
-from ..plots import COLORS, STYLE
+from ..paper.plots import COLORS, STYLE
 
 __all__ = ["studio_figure"]
 

@@ -249,7 +249,7 @@ async def _meta(request: Request) -> Response:
     bad = _check(st, request)
     if bad is not None:
         return bad
-    from ..plots import COLORS
+    from ..paper.plots import COLORS
 
     return JSONResponse({"controllers": api.form_schema()["controllers"],
                          "scenarios": st.catalogue.labels(), "circuits": st.catalogue.circuits(),
