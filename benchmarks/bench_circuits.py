@@ -48,7 +48,7 @@ import numpy as np
 import ehalab
 from ehalab.model import core as _core
 from ehalab.sim.controllers import Builtin
-from ehalab.sim.simulate import Plant
+from ehalab.sim.plant import Plant
 jobs, repeat = json.loads(sys.argv[1]), int(sys.argv[2])
 out = {}
 for case, ctl in jobs:

@@ -28,7 +28,7 @@ from ehalab.cli import main
 from ehalab.model.scenario import ScenarioError
 from ehalab.model.units import to_si
 from ehalab.sim.controllers import Builtin
-from ehalab.sim.simulate import Result, SimulationError
+from ehalab.sim.result import Result, SimulationError
 from ehalab.studies import _spec
 
 SC = "case1-step-100kg"

@@ -17,7 +17,7 @@ from ehalab.model import core as _core
 from ehalab.model.circuit import CircuitError, list_circuits, load_circuit
 from ehalab.model.scenario import ScenarioError, list_scenarios
 from ehalab.reference.refmodel import CoreRHS
-from ehalab.sim.simulate import CSV_COLUMNS
+from ehalab.sim.result import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-paper", "valve-cylinder"]

@@ -17,7 +17,8 @@ MODULES = ["ehalab", "ehalab.model.scenario", "ehalab.sim.simulate", "ehalab.ana
            "ehalab.model.units", "ehalab.fmi.export", "ehalab.studies", "ehalab.paper.plots",
            "ehalab.paper.report", "ehalab.paper.reproduce", "ehalab.paper.claims",
            "ehalab.reference.refmodel", "ehalab.cli", "ehalab.model.circuit",
-           "ehalab.analysis.summary", "ehalab.studio"]
+           "ehalab.analysis.summary", "ehalab.studio", "ehalab.sim.result", "ehalab.sim.control",
+           "ehalab.sim.plant", "ehalab.sim.fmu_plant"]
 
 
 def _public():

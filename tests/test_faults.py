@@ -32,7 +32,7 @@ from conftest import subprocess_env
 from ehalab import _atomic
 from ehalab.cli import main
 from ehalab.fmi import export as fmi
-from ehalab.sim.simulate import SimulationInterrupted
+from ehalab.sim.result import SimulationInterrupted
 
 SC = "case1-step-100kg"
 SHORT = {"sim.duration": "0.2 s"}

@@ -258,7 +258,7 @@ def test_manual_loop_closed_loop_python_pid_matches_simulate(plants, v):
     pid = PID.from_scenario(sc)
     pid.reset()
     xs, us = [], []
-    from ehalab.sim.simulate import Measurement
+    from ehalab.sim.control import Measurement
 
     for k in range(n):
         t = k * ts

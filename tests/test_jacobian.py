@@ -14,7 +14,7 @@ import pytest
 import ehalab
 from ehalab.model import core as _core
 from ehalab.sim.controllers import Builtin
-from ehalab.sim.simulate import Plant
+from ehalab.sim.plant import Plant
 
 ACTIVE = 2  # EHA_COUNT_ACTIVE
 

@@ -23,7 +23,7 @@ from ehalab.cli import main
 from ehalab.fmi import export as fmi
 from ehalab.model.scenario import ScenarioError, relief_hold, start_warnings
 from ehalab.model.units import MAX_POWER, UnitError, to_si
-from ehalab.sim.simulate import SimulationError
+from ehalab.sim.result import SimulationError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -455,7 +455,7 @@ def test_fmu_plant_loop_controller_faults_and_ctrl_c(tmp_path):
     import os
     import signal
 
-    from ehalab.sim.simulate import SimulationInterrupted
+    from ehalab.sim.result import SimulationInterrupted
 
     fmu = fmi.export_plant(tmp_path / "p.fmu", 2, SC)
     pattern = tempfile.gettempdir() + "/ehalab-fmu-*"

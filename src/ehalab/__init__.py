@@ -10,7 +10,9 @@ The one obvious call is :func:`simulate`::
 
 from .analysis.linearize import linearize, operating_point
 from .model.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
-from .sim.simulate import Controller, Measurement, Result, SimulationError, SimulationInterrupted, simulate
+from .sim.control import Controller, Measurement
+from .sim.result import Result, SimulationError, SimulationInterrupted
+from .sim.simulate import simulate
 
 __version__ = "0.1.0"
 

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..model import core as _core
-from ..model.scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, _areas, load_scenario
+from ..model.scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, load_scenario, piston_areas
 from ..model.units import UnitError, to_si
 
 __all__ = ["linearize", "operating_point", "OperatingPoint", "HydraulicMode", "hydraulic_mode",
@@ -278,15 +278,15 @@ def _valves(rhs: _RHS, y: np.ndarray, u: float, f: float, sc: Scenario) -> tuple
 def _run_to(sc: Scenario, controller: Any, t_at: float) -> tuple[float, np.ndarray, float]:
     """Run the closed loop (as :func:`ehalab.simulate`) to the sample nearest
     ``t_at``: its time, full state and the command computed there."""
-    from ..sim.simulate import (
-        Plant,
-        _make_python_controller,
+    from ..sim.control import (
         checked_internals,
         load_controller,
+        make_python_controller,
         plant_command,
         reset_controller,
         step_controller,
     )
+    from ..sim.plant import Plant
 
     ts, dur = sc["sim.sample_time"], sc["sim.duration"]
     if not 0.0 <= t_at <= dur + 1e-12:
@@ -302,7 +302,7 @@ def _run_to(sc: Scenario, controller: Any, t_at: float) -> tuple[float, np.ndarr
     else:
         if isinstance(controller, str):
             controller = load_controller(controller)
-        ctrl = _make_python_controller(controller, sc)
+        ctrl = make_python_controller(controller, sc)
     label = getattr(ctrl, "name", type(ctrl).__name__)
     pl = Plant(sc)
     reset_controller(ctrl, label)
@@ -509,7 +509,7 @@ def hand_frequency(scenario: str | Scenario | dict, op: OperatingPoint) -> tuple
         return math.nan, f"no hand value for the {sc.circuit.name} circuit"
     v = sc.values
     x = op.state["x"]
-    ap, ar = _areas(v)
+    ap, ar = piston_areas(v)
     v1 = v["plant.cylinder.dead_volume_cap"] + ap * x
     v2 = v["plant.cylinder.dead_volume_rod"] + ar * (v["plant.cylinder.stroke"] - x)
     k = v["plant.fluid.bulk_modulus"] / v["plant.load.mass"]

@@ -333,6 +333,6 @@ def bode_figure(m: dict, path: str | Path) -> Path | None:
     a2.grid(True, which="both", alpha=0.3)
     a1.legend(fontsize=8, ncol=3)
     fig.tight_layout()
-    from ..bench.report import savefig
+    from ..sim.runplot import savefig
 
     return savefig(fig, path)

@@ -27,7 +27,7 @@ import numpy as np
 
 from . import metrics
 
-__all__ = ["Summary", "summarize", "steady_window_start"]
+__all__ = ["Summary", "summarize", "steady_window_start", "step_segments", "step_results"]
 
 RPM = 60 / (2 * math.pi)
 
@@ -111,9 +111,41 @@ def steady_window_start(scenario) -> float:
     return max(first, half) if first < scenario["sim.duration"] else half
 
 
-def _step(s: Summary, res) -> None:
-    from ..paper.claims import step_results, step_segments
+def step_segments(scenario) -> list[tuple[float, float, float, float]]:
+    """The steps of a ``steps`` reference as ``(t_step, x_initial, x_final, t_end)``.
 
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario with ``reference.kind = "steps"``.
+
+    Returns
+    -------
+    list of tuple
+        One tuple per step [s, m, m, s]; ``t_end`` is the next step or the end
+        of the run.
+    """
+    times = list(scenario["reference.times"])
+    values = list(scenario["reference.values"])
+    starts = [scenario["reference.offset"]] + values[:-1]
+    ends = times[1:] + [scenario["sim.duration"] + 1e-9]
+    return list(zip(times, starts, values, ends, strict=True))
+
+
+def step_results(res) -> list[metrics.StepInfo]:
+    """:func:`ehalab.analysis.metrics.step_info` of every step of a step-reference run.
+
+    Parameters
+    ----------
+    res : Result
+        A run with ``reference.kind = "steps"``.
+    """
+    d = res.data
+    return [metrics.step_info(d["t"], d["x"], ts, x0, xf, t_end=te)
+            for ts, x0, xf, te in step_segments(res.scenario)]
+
+
+def _step(s: Summary, res) -> None:
     sis = step_results(res)
     for si, (ts, x0, xf, _) in zip(sis, step_segments(res.scenario)):
         s.steps.append({"t_step": ts, "x_initial": x0, "x_final": xf, **si.__dict__})

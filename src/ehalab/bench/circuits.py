@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 from functools import cache
 
-from ..model.scenario import _areas, _load_at_start, load_scenario, schema
+from ..model.scenario import load_at_start, load_scenario, piston_areas, schema
 
 __all__ = ["Nominal", "MODELS", "NOMINAL_KEYS", "PAPER_CIRCUIT", "actuator", "nominal_model",
            "not_applicable", "circuit_overrides", "command_power"]
@@ -130,7 +130,7 @@ def _paper_k_v() -> float:
 def _pump(sc) -> tuple[float, float, float, float, float, str]:
     """k_v, g_n, g_f, A_a, A_b of a pump circuit at mid-stroke."""
     v = sc.values
-    ap, ar = _areas(v)
+    ap, ar = piston_areas(v)
     beta, m = v["plant.fluid.bulk_modulus"], v["plant.load.mass"]
     length = v["plant.cylinder.stroke"]
     x = 0.5 * length
@@ -154,13 +154,13 @@ def _valve(sc) -> tuple[float, float, float, float, str]:
     """k_v, g_n, A_p, A_r of the valve circuit, extending from rest at mid-stroke under the
     load at t0, at the null-point pressures (flow continuity Q_A/A_p = Q_B/A_r)."""
     v = sc.values
-    ap, ar = _areas(v)
+    ap, ar = piston_areas(v)
     beta, m = v["plant.fluid.bulk_modulus"], v["plant.load.mass"]
     length = v["plant.cylinder.stroke"]
     x = 0.5 * length
     ps, pt = v["plant.supply.pressure"], v["plant.tank.pressure"]
     k = v["plant.valve.rated_flow"] / math.sqrt(v["plant.valve.rated_pressure_drop"])
-    f = _load_at_start(v)
+    f = load_at_start(v)
     # (ps - p1) / (p2 - pt) = (A_p / A_r)^2 and A_p p1 - A_r p2 = F
     r2 = (ap / ar) ** 2
     p2 = pt + (ap * (ps - r2 * pt) - f - ar * pt) / (r2 * ap + ar)
@@ -236,12 +236,12 @@ def not_applicable(entry, case: str) -> str | None:
 
 def command_power(key: str, unit: str) -> int:
     """Power of the command unit (rad/s) in a controller key's unit: 0 for frequencies."""
-    from ..model.units import _angle_power, _unit
+    from ..model.units import angle_power
 
     name = key.rsplit(".", 1)[1]
     if name.startswith("omega") or "bandwidth" in name:
         return 0
-    return int(round(_angle_power(_unit(unit)))) if unit else 0
+    return int(round(angle_power(unit))) if unit else 0
 
 
 def circuit_overrides(entry, case: str, settings: dict) -> dict:

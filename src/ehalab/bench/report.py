@@ -10,23 +10,12 @@ import math
 from html import escape
 from pathlib import Path
 
-from .._atomic import atomic_path, write_text
+from .._atomic import write_text
+from ..sim.runplot import savefig
 
 __all__ = ["write", "league_markdown", "savefig"]
 
 MM = 1e-3
-
-
-def savefig(fig, path: Path) -> Path:
-    """Save a matplotlib figure atomically (its folder created) and close it."""
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    return path
 
 
 def _mm(x, spec=".3g") -> str:

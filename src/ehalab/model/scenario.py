@@ -115,7 +115,7 @@ def schema(circuit: str | Circuit = DEFAULT_CIRCUIT) -> dict[str, Key]:
     dict of str to Key
         Dotted key -> its unit, default, admissible range and description.
     """
-    return dict(_schema(circuit if isinstance(circuit, Circuit) else load_circuit(circuit)))
+    return dict(circuit_schema(circuit if isinstance(circuit, Circuit) else load_circuit(circuit)))
 
 
 def _schema_list(circ: Circuit) -> list[Key]:
@@ -166,7 +166,14 @@ def _schema_list(circ: Circuit) -> list[Key]:
 _SCHEMAS: dict[str, dict[str, Key]] = {}
 
 
-def _schema(circ: Circuit | None = None) -> dict[str, Key]:
+def circuit_schema(circ: Circuit | None = None) -> dict[str, Key]:
+    """The schema of a loaded circuit, remembered (not a copy: do not modify it).
+
+    Parameters
+    ----------
+    circ : Circuit, optional
+        The circuit (default: the paper's).
+    """
     if circ is None:
         circ = load_circuit(DEFAULT_CIRCUIT)
     tag = circ.netlist + circ.command[0]
@@ -222,11 +229,21 @@ def _plain(value: Any, key: str) -> Any:
 def _suggest(key: str, sch: dict[str, Key] | None = None) -> str:
     import difflib
 
-    m = difflib.get_close_matches(key, list(sch or _schema()), n=1)
+    m = difflib.get_close_matches(key, list(sch or circuit_schema()), n=1)
     return f" (did you mean {m[0]!r}?)" if m else ""
 
 
-def _convert(k: Key, value: Any) -> Any:
+def convert_value(k: Key, value: Any) -> Any:
+    """One value of key ``k`` checked and converted to SI (a :class:`ScenarioError` naming
+    the key, the value and the limit otherwise).
+
+    Parameters
+    ----------
+    k : Key
+        The key.
+    value : object
+        Number, quantity string, string or list, as in a scenario file.
+    """
     if k.kind == "str":
         if not isinstance(value, str):
             raise ScenarioError(f"{k.key} = {value!r}: expected a string")
@@ -325,7 +342,7 @@ class Scenario:
         """
         flat = _flatten(data, source=source)
         circ = _circuit_of(flat.get("circuit", DEFAULT_CIRCUIT), source)
-        sch = _schema(circ)
+        sch = circuit_schema(circ)
         vals = {k: copy.deepcopy(v.default) for k, v in sch.items()}
         for key, value in flat.items():
             if key not in sch:
@@ -333,7 +350,7 @@ class Scenario:
                                     + (f" for circuit {circ.name}" if key.startswith("plant.")
                                        else ""))
             flat[key] = value = _plain(value, key)
-            vals[key] = _convert(sch[key], value)
+            vals[key] = convert_value(sch[key], value)
         sc = cls(vals, source, dict(flat))
         sc._circuit = circ
         sc._finish()
@@ -365,7 +382,7 @@ class Scenario:
                 raw[key] = val
                 continue
             name, i = m["key"], int(m["i"])  # one entry of a list key: KEY[i]=VALUE
-            k = _schema().get(name)
+            k = circuit_schema().get(name)
             if k is None or k.kind != "list":
                 raise ScenarioError(f"{key}: {name!r} is not a list-valued key{_suggest(name)}")
             lst = list(raw.get(name, self.values[name]))
@@ -507,7 +524,14 @@ class Scenario:
         return tomli_w.dumps(dict(self.raw))
 
 
-def _areas(v: dict[str, Any]) -> tuple[float, float]:
+def piston_areas(v: dict[str, Any]) -> tuple[float, float]:
+    """Piston areas [m^2]: (cap side A_p, rod side A_r = A_p - rod).
+
+    Parameters
+    ----------
+    v : dict
+        Scenario values (SI): ``plant.cylinder.piston_diameter``, ``rod_diameter``.
+    """
     ap = 0.25 * math.pi * v["plant.cylinder.piston_diameter"] ** 2
     return ap, ap - 0.25 * math.pi * v["plant.cylinder.rod_diameter"] ** 2
 
@@ -526,13 +550,20 @@ def relief_hold(v: dict[str, Any], full_open: bool = False) -> tuple[float, floa
     full_open : bool
         Use the fully open pressure p_set + p_tr instead of the setting.
     """
-    ap, ar = _areas(v)
+    ap, ar = piston_areas(v)
     pr = v["plant.relief.pressure"] + (v["plant.relief.transition_pressure"] if full_open else 0.0)
     pt = v["plant.tank.pressure"]
     return ap * pr - ar * pt, ar * pr - ap * pt
 
 
-def _load_at_start(v: dict[str, Any]) -> float:
+def load_at_start(v: dict[str, Any]) -> float:
+    """The external load f_ext(0) [N] of a scenario's load signal.
+
+    Parameters
+    ----------
+    v : dict
+        Scenario values (SI): the ``load.*`` keys.
+    """
     kind, off, t, vals = (v[f"load.{k}"] for k in ("kind", "offset", "times", "values"))
     if kind == "steps":
         return next((b for a, b in reversed(list(zip(t, vals))) if a <= 0.0), off)
@@ -561,8 +592,8 @@ def _check_start(v: dict[str, Any]) -> None:
     full = (f"the relief valve's full opening, plant.relief.pressure + "
             f"plant.relief.transition_pressure = {p_full:g} Pa")
     if v["plant.initial.equilibrium"] > 0.5:
-        f = _load_at_start(v) + v["plant.cylinder.viscous_damping"] * v["plant.initial.velocity"]
-        ap, ar = _areas(v)
+        f = load_at_start(v) + v["plant.cylinder.viscous_damping"] * v["plant.initial.velocity"]
+        ap, ar = piston_areas(v)
         pt = v["plant.tank.pressure"]
         p1 = (f + ar * pt) / ap
         side, p = ("p1 (cap side)", p1) if p1 >= pt else ("p2 (rod side)", (ap * pt - f) / ar)
@@ -608,7 +639,7 @@ def start_warnings(sc: Scenario) -> list[str]:
     if not all(k in v for k in _RELIEF_KEYS):
         return []
     kind, off, t, vals = (v[f"load.{k}"] for k in ("kind", "offset", "times", "values"))
-    cand = [(0.0, _load_at_start(v))]
+    cand = [(0.0, load_at_start(v))]
     if kind in ("steps", "table"):
         cand += [(a, b) for a, b in zip(t, vals) if a <= v["sim.duration"]]
     elif kind == "sine" and v["load.frequency"] > 0 and v["load.amplitude"] != 0:

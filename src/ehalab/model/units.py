@@ -299,6 +299,17 @@ def _angle_power(u) -> float:
     return dict((1.0 * u).to_root_units().units._units).get("radian", 0)
 
 
+
+def angle_power(unit: str) -> float:
+    """Power of the radian in ``unit`` in root units (``rad/s``, ``rpm``: 1; ``Hz``: 0).
+
+    Parameters
+    ----------
+    unit : str
+        A pint unit (``""``: dimensionless, 0).
+    """
+    return _angle_power(_unit(unit))
+
 def _fmt(p: float) -> str:
     return str(int(p)) if float(p).is_integer() else f"{p:g}"
 

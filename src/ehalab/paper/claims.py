@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis import metrics
+from ..analysis.summary import step_results, step_segments
 
 __all__ = ["Case", "Claim", "Outcome", "Range", "STATUSES", "CASES", "CLAIMS", "evaluate",
            "evaluate_all", "check_ranges", "counts", "headline", "step_segments",
@@ -124,40 +125,6 @@ def _max_e(runs: Runs, case: str, ctrl: str, t0: float = -math.inf,
     d = _data(runs, case, ctrl)
     m = (d["t"] >= t0) & (d["t"] < t1)
     return float(np.max(np.abs(_err(d)[m])))
-
-
-def step_segments(scenario) -> list[tuple[float, float, float, float]]:
-    """The steps of a ``steps`` reference as ``(t_step, x_initial, x_final, t_end)``.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        A scenario with ``reference.kind = "steps"``.
-
-    Returns
-    -------
-    list of tuple
-        One tuple per step [s, m, m, s]; ``t_end`` is the next step or the end
-        of the run.
-    """
-    times = list(scenario["reference.times"])
-    values = list(scenario["reference.values"])
-    starts = [scenario["reference.offset"]] + values[:-1]
-    ends = times[1:] + [scenario["sim.duration"] + 1e-9]
-    return list(zip(times, starts, values, ends, strict=True))
-
-
-def step_results(res) -> list[metrics.StepInfo]:
-    """:func:`ehalab.metrics.step_info` of every step of a step-reference run.
-
-    Parameters
-    ----------
-    res : Result
-        A run with ``reference.kind = "steps"``.
-    """
-    d = res.data
-    return [metrics.step_info(d["t"], d["x"], ts, x0, xf, t_end=te)
-            for ts, x0, xf, te in step_segments(res.scenario)]
 
 
 def _steps(runs: Runs, case: str, ctrl: str) -> list[metrics.StepInfo]:
@@ -837,7 +804,7 @@ Runner = Callable[[str, Mapping[str, float]], Runs]
 
 
 def _at(claim: Claim, runner: Runner, key: str, value: float) -> tuple[bool, str]:
-    from ..sim.simulate import SimulationError
+    from ..sim.result import SimulationError
 
     try:
         runs: dict = {}

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from ..model import core as _core
 from ..model.scenario import Scenario, load_scenario
-from ..sim.simulate import Measurement
+from ..sim.control import Measurement
 
 __all__ = ["CoreRHS", "python_rhs", "simulate_scipy", "PAPER_STATES"]
 

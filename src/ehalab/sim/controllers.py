@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from ..model import core as _core
-from .simulate import Measurement
+from .control import Measurement
 
 __all__ = ["builtin_controllers", "parameters", "PID", "Builtin"]
 
@@ -229,7 +229,7 @@ class Builtin:
         """
         rc = _core.lib.eha_ctrl_step(self._c, C.byref(m), C.byref(self._u))
         if rc:
-            from .simulate import SimulationError
+            from .result import SimulationError
 
             raise SimulationError(f"controller {self.name} at t = {m.t:.6g} s: "
                                   f"{_core.status_name(rc)}", m.t)

@@ -16,11 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_path
 from ..model.columns import unit as column_unit
 from .runfile import atomic_write
 
 __all__ = ["DEFAULT_SIGNALS", "PANELS", "figure", "new_figure", "draw", "save_figure", "check_figure_path",
-           "show", "has_display"]
+           "show", "has_display", "savefig"]
 
 #: the signals drawn when none are named
 DEFAULT_SIGNALS = ("x_ref", "x", "e", "u", "omega", "p1", "p2")
@@ -237,3 +238,23 @@ def show(data: Mapping[str, np.ndarray], signals: Sequence[str] | None = None,
     fig = plt.figure(figsize=(7.5, 1.9 * n + 0.8), layout="constrained")
     draw(fig, data, signals, units, title)
     plt.show()
+
+
+def savefig(fig, path: Path) -> Path:
+    """Save a pyplot figure atomically at 100 dpi (its folder created) and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure made with pyplot (closed afterwards).
+    path : Path
+        The image file.
+    """
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    return path

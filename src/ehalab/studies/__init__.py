@@ -32,7 +32,7 @@ import numpy as np
 
 from ..model import core as _core
 from ..model.scenario import Scenario, ScenarioError, load_scenario
-from ..model.scenario import _schema as _scenario_schema
+from ..model.scenario import circuit_schema as _scenario_schema
 from ._batch import METRIC_UNITS, METRICS, Task, batch_run, prepare, run_task
 from ._exec import (
     EXECUTORS,
@@ -40,6 +40,7 @@ from ._exec import (
     SerialExecutor,
     StudyInterrupted,
     check_executor,
+    cpu_count,
     interrupts,
     open_executor,
     pump,
@@ -67,7 +68,7 @@ __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_res
            "METRICS", "METRIC_UNITS", "Axis", "Dist", "TuneParam", "parse_vary", "parse_dist",
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
            "SerialExecutor", "EXECUTORS", "StudyExistsError", "StudyLockedError",
-           "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli"]
+           "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count"]
 
 #: columns every results row starts with
 BASE_COLUMNS = ["run", "seed", "status", "error", "code", "fail_t"]

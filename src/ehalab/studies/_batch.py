@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 
 from ..model import core as _core
-from ..model.scenario import SOLVERS, Scenario, ScenarioError, _convert, _schema
-from ..sim.simulate import _failure_message
-from ._spec import _INDEXED, canonical_key
+from ..model.scenario import SOLVERS, Scenario, ScenarioError, circuit_schema, convert_value
+from ..sim.plant import failure_message
+from ._spec import INDEXED_KEY, canonical_key
 
 __all__ = ["Task", "run_task", "METRICS", "METRIC_UNITS", "prepare", "batch_run"]
 
@@ -113,7 +113,7 @@ def prepare(base: Scenario, changes: dict[str, Any]) -> Scenario:
         Unknown key, value out of range or a failed cross-check, with the
         message :func:`ehalab.load_scenario` gives.
     """
-    sch = _schema(base.circuit)
+    sch = circuit_schema(base.circuit)
     vals = dict(base.values)
     raw = dict(base.raw)
     canon = {}
@@ -123,7 +123,7 @@ def prepare(base: Scenario, changes: dict[str, Any]) -> Scenario:
             raise ScenarioError(f"{key!r} and {canon[c][0]!r} are one key ({c}): give it once")
         canon[c] = (key, value)
     for key, (_, value) in canon.items():
-        m = _INDEXED.match(key)
+        m = INDEXED_KEY.match(key)
         if m:
             name, i = m["key"], int(m["i"])
             k = sch.get(name)
@@ -132,7 +132,7 @@ def prepare(base: Scenario, changes: dict[str, Any]) -> Scenario:
             lst = list(vals[name])
             if i >= len(lst):
                 raise ScenarioError(f"{key}: {name} has {len(lst)} entries")
-            lst[i] = _convert(_scalar_key(k), value)
+            lst[i] = convert_value(_scalar_key(k), value)
             vals[name] = lst
             raw[name] = lst
             continue
@@ -141,7 +141,7 @@ def prepare(base: Scenario, changes: dict[str, Any]) -> Scenario:
             raise ScenarioError(f"unknown key {key!r}")
         if k.kind in ("list", "strlist"):
             raise ScenarioError(f"{key}: a list-valued key; vary one entry as {key}[i]")
-        vals[key] = _convert(k, value)
+        vals[key] = convert_value(k, value)
         raw[key] = vals[key]
     sc = Scenario(vals, base.source, raw)
     sc._finish()
@@ -349,7 +349,7 @@ def run_task(task: Task) -> dict[str, Any]:
                                                out["ctrl"][j], members[0][1].circuit.params)
             else:
                 rec["status"][i] = "failed"
-                rec["error"][i] = _failure_message(
+                rec["error"][i] = failure_message(
                     code, float(out["fail_t"][j]), out["fail_y"][j],
                     members[0][1].circuit.model.state_names)
         if out["series"] is not None:

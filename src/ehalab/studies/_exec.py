@@ -24,7 +24,7 @@ from contextlib import contextmanager
 from typing import Any
 
 __all__ = ["SerialExecutor", "open_executor", "pump", "Progress", "EXECUTORS", "interrupts",
-           "StudyInterrupted"]
+           "StudyInterrupted", "cpu_count"]
 
 EXECUTORS = ("processes", "dask", "serial")
 
@@ -131,7 +131,8 @@ class SerialExecutor(cf.Executor):
         return fut
 
 
-def _cpus() -> int:
+def cpu_count() -> int:
+    """The CPUs this process may run on (its affinity mask; else ``os.cpu_count()``)."""
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover
@@ -175,7 +176,7 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
     if executor is None:
         executor = "dask" if scheduler else "processes"
     if isinstance(executor, cf.Executor):
-        yield executor, workers or getattr(executor, "_max_workers", None) or _cpus()
+        yield executor, workers or getattr(executor, "_max_workers", None) or cpu_count()
         return
     if hasattr(executor, "get_executor") and hasattr(executor, "nthreads"):  # dask Client
         yield executor.get_executor(), workers or sum(executor.nthreads().values())
@@ -185,7 +186,7 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
         yield SerialExecutor(), 1
         return
     if executor == "processes":
-        n = workers or _cpus()
+        n = workers or cpu_count()
         ex = cf.ProcessPoolExecutor(max_workers=n, initializer=_quiet_worker,
                                     initargs=(os.getpid(),))
         try:
@@ -212,7 +213,7 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
             if threading.current_thread() is threading.main_thread() else None
         try:
             # no dashboard; its HTTP server on a free port (8787 may be another's)
-            cluster = LocalCluster(n_workers=workers or _cpus(), threads_per_worker=1,
+            cluster = LocalCluster(n_workers=workers or cpu_count(), threads_per_worker=1,
                                    processes=True, dashboard_address=None,
                                    scheduler_kwargs={"dashboard": False,
                                                      "dashboard_address": "127.0.0.1:0"},

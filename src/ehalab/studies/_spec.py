@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ..model.scenario import Key, ScenarioError, _schema
+from ..model.scenario import Key, ScenarioError, circuit_schema
 from ..model.units import UnitError, to_si
 
 __all__ = ["Axis", "Dist", "TuneParam", "Spaced", "parse_vary", "parse_dist", "parse_param",
@@ -24,7 +24,7 @@ MAX_RUNS = 10_000_000
 #: integer keys are stored exactly, in int64 columns
 INT_MAX = 2**63 - 1
 
-_INDEXED = re.compile(r"^(?P<key>[\w.]+)\s*\[\s*(?P<i>\d+)\s*\]$")
+INDEXED_KEY = re.compile(r"^(?P<key>[\w.]+)\s*\[\s*(?P<i>\d+)\s*\]$")
 _UNIT_TAIL = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(?P<unit>.*)$")
 
 
@@ -33,7 +33,7 @@ def canonical_key(key: str) -> str:
     index (``reference.values[ 01 ]`` -> ``reference.values[1]``), so that two
     spellings of one key are one axis."""
     key = str(key).strip()
-    m = _INDEXED.match(key)
+    m = INDEXED_KEY.match(key)
     return f"{m['key']}[{int(m['i'])}]" if m else key
 
 
@@ -56,8 +56,8 @@ def key_info(key: str, sch: dict[str, Key] | None = None) -> Key:
     ScenarioError
         For an unknown key.
     """
-    sch = sch or _schema()
-    m = _INDEXED.match(key)
+    sch = sch or circuit_schema()
+    m = INDEXED_KEY.match(key)
     if m:
         k = sch.get(m["key"])
         if k is None or k.kind != "list":

@@ -78,9 +78,9 @@ class Studio:
         """The robustness view's process pool (started at the first use, kept)."""
         with self._lock:
             if self._pool is None:
-                from ..studies._exec import _cpus
+                from ..studies import cpu_count
 
-                n = self.workers or _cpus()
+                n = self.workers or cpu_count()
                 self._pool = cf.ProcessPoolExecutor(max_workers=n,
                                                     mp_context=multiprocessing.get_context("spawn"))
             return self._pool

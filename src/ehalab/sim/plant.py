@@ -1,0 +1,174 @@
+"""The C plant: the circuit's model with its solver, signals and sensor (``eha_sim``),
+advanced one control period at a time."""
+
+from __future__ import annotations
+
+import ctypes as C
+
+import numpy as np
+
+from ..model import core as _core
+from ..model.scenario import (
+    SOLVERS,
+    Scenario,
+)
+from .control import Measurement
+from .result import Result, SimulationError, state_text
+
+__all__ = ["Plant", "failure_message"]
+
+def failure_message(rc: int, t: float, y: np.ndarray, names: list[str],
+                     sc: Scenario | None = None) -> str:
+    """The message of a failed run: time, cause, the dynamic state ``y`` (``names``).
+
+    Parameters
+    ----------
+    rc : int
+        The core's status code.
+    t : float
+        Time of the failure [s].
+    y : ndarray
+        The dynamic state there (SI).
+    names : list of str
+        The state's names.
+    sc : Scenario, optional
+        The scenario (for what to change when the solver ran out of steps).
+    """
+    hint = ""
+    if rc == 5 and sc is not None:
+        hint = " (" + _step_hint(sc) + ")"
+    return (f"simulation failed at t = {t:.6g} s: {_core.status_name(rc)}{hint}; "
+            f"state: {state_text(dict(zip(names, y)))}")
+
+
+def _step_hint(sc: Scenario) -> str:
+    """What to change when the integrator ran out of steps: the limit, the step,
+    and other solvers than the one that failed."""
+    v = sc.values
+    solver, h, ms, ts = v["sim.solver"], v["sim.step"], int(v["sim.max_steps"]), v["sim.sample_time"]
+    if solver == "rk4":
+        need = ts / h
+        return (f"rk4 with sim.step = {h:g} s takes {need:.6g} steps per sample of {ts:g} s, "
+                f"and sim.max_steps = {ms} allows at most {ms}: raise sim.max_steps, use a "
+                "larger sim.step, or an adaptive solver (sim.solver = extrapolation)")
+    others = {"dopri5": "extrapolation (stiff)", "extrapolation": "dopri5 or rk4"}[solver]
+    return (f"{solver} needed more than sim.max_steps = {ms} steps in one sample, or its step "
+            f"fell below the minimum: raise sim.max_steps, loosen sim.rtol = {v['sim.rtol']:g}, "
+            f"try sim.solver = {others}, or check the model for a divergence (sim.step = {h:g} s "
+            "is only the first step)")
+
+
+class Plant:
+    """The C plant with its solver, signals and sensor: a thin, stateful
+    wrapper over ``eha_sim`` advanced one control period at a time.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated scenario (plant, signals, sim and sensor keys are used).
+    """
+
+    def __init__(self, scenario: Scenario):
+        v = scenario.values
+        self.scenario = scenario
+        self.model = scenario.circuit.model
+        #: result columns of this circuit
+        self.columns = self.model.columns
+        #: names of the dynamic states (the order of the core's state vector)
+        self.state_names = self.model.state_names[: self.model.n_dyn]
+        self._plant = self.model.instance(scenario.plant_vector())
+        self._solver = _core.buffer(1)
+        rc = _core.lib.eha_solver_init(self._solver, SOLVERS[v["sim.solver"]], v["sim.step"],
+                                       v["sim.rtol"])
+        if rc:
+            raise ValueError(f"sim.solver/sim.step/sim.rtol: {_core.status_name(rc)}")
+        _core.lib.eha_solver_set_limits(self._solver, 1e-13, 0.0, int(v["sim.max_steps"]))
+        self._sigs = [scenario.signal(p) for p in ("reference", "load", "command")]
+        self._sim = _core.buffer(4)
+        self.ts = v["sim.sample_time"]
+        rc = _core.lib.eha_sim_init(self._sim, self._plant, self._solver,
+                                    *[C.byref(s) for s in self._sigs], 0.0, self.ts)
+        if rc:
+            raise ValueError(f"reference/load/command signal: {_core.status_name(rc)}")
+        _core.lib.eha_sim_set_sensor(self._sim, v["sensor.position_noise"],
+                                     v["sensor.position_quantum"], int(v["sensor.seed"]))
+        self.n_samples = int(round(v["sim.duration"] / self.ts)) + 1
+        self._meas = _core.Meas()
+
+    @property
+    def sim(self):
+        """The raw ``eha_sim`` buffer (for the C loop)."""
+        return self._sim
+
+    def state(self) -> np.ndarray:
+        """Full state vector (dynamic states then quadratures)."""
+        y = np.zeros(self.model.n_state)
+        _core.lib.eha_sim_state(self._sim, _core.dptr(y), self.model.n_state)
+        return y
+
+    def time(self) -> float:
+        """Time of the current sample [s]."""
+        return _core.lib.eha_sim_time(self._sim)
+
+    def measure(self) -> Measurement:
+        """Measurement at the current sample."""
+        m = self._meas
+        rc = _core.lib.eha_sim_measure(self._sim, C.byref(m))
+        if rc:
+            self._raise(rc)
+        return Measurement(m.t, m.x, m.v, m.a, m.p1, m.p2, m.omega, m.r[0], m.r[1], m.r[2],
+                           m.r[3], m.cmd)
+
+    def record(self, u: float, row: np.ndarray, internals: dict | None = None) -> None:
+        """Fill one output row for command ``u`` at the current sample.
+
+        Parameters
+        ----------
+        u : float
+            Command [rad/s].
+        row : ndarray
+            The row to fill (``len(self.columns)`` floats).
+        internals : dict, optional
+            The controller's internals to record.
+        """
+        out = None
+        if internals:
+            o = _core.CtrlOut()
+            for k, val in internals.items():
+                setattr(o, k, val)
+            out = C.byref(o)
+        rc = _core.lib.eha_sim_record(self._sim, float(u), out, _core.dptr(row))
+        if rc:
+            self._raise(rc)
+
+    def advance(self, u: float) -> None:
+        """Hold ``u`` and integrate to the next sample.
+
+        Parameters
+        ----------
+        u : float
+            Command held over the sample period [rad/s].
+        """
+        rc = _core.lib.eha_sim_apply(self._sim, float(u))
+        if rc:
+            self._raise(rc)
+
+    def stats(self) -> dict[str, int]:
+        """Solver statistics so far."""
+        st = (C.c_long * 5)()
+        _core.lib.eha_sim_stats(self._sim, st)
+        return dict(zip(["steps", "rejected", "rhs_evals", "jac_evals", "stiff_hits"], st))
+
+    def failure(self) -> tuple[int, float, np.ndarray]:
+        """(status, time, dynamic state) of the last failure."""
+        t = C.c_double()
+        y = np.zeros(self.model.n_dyn)
+        rc = _core.lib.eha_sim_failure(self._sim, C.byref(t), _core.dptr(y), self.model.n_dyn)
+        return rc, t.value, y
+
+    def _raise(self, rc: int, partial: Result | None = None) -> None:
+        frc, t, y = self.failure()
+        if not frc:
+            t, y = self.time(), self.state()[: self.model.n_dyn]
+        raise SimulationError(failure_message(rc, t, y, self.state_names, self.scenario), t,
+                              dict(zip(self.state_names, y)), partial)

@@ -1,0 +1,133 @@
+"""The package's shape (docs/architecture.md, issue 18): the layers of the import-linter
+contract in pyproject.toml hold, no module depends on itself through others, and no
+module imports another package's private names.
+
+The import graph is grimp's (the library import-linter is built on): every ``import``
+statement of ``src/ehalab``, those inside functions included."""
+
+from __future__ import annotations
+
+import ast
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PKG = SRC / "ehalab"
+ROOT = SRC.parent
+
+grimp = pytest.importorskip("grimp")
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(SRC).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _sources() -> list[Path]:
+    return sorted(PKG.rglob("*.py"))
+
+
+@pytest.fixture(scope="module")
+def graph():
+    sys.path.insert(0, str(SRC))
+    try:
+        return grimp.build_graph("ehalab", cache_dir=None)
+    finally:
+        sys.path.remove(str(SRC))
+
+
+def test_no_module_imports_itself_through_others(graph):
+    """No import cycle between modules (the three circles of issue 18 and any new one).
+    The package ``ehalab`` itself is left out: it imports the API it re-exports, and a
+    module reading ``ehalab.__version__`` does not make a cycle at run time."""
+    cycles = []
+    for m in sorted(graph.modules):
+        if m == "ehalab":
+            continue
+        for n in graph.find_modules_directly_imported_by(m):
+            if n in (m, "ehalab"):
+                continue
+            chain = graph.find_shortest_chain(importer=n, imported=m)
+            if chain and "ehalab" not in chain:
+                cycles.append(" -> ".join((m, *chain)))
+    # studies/__init__.py (the API) and studies/_cli.py (its subcommands) call each other
+    # inside functions; this goes when studies/__init__.py is split (issue 18, point 4)
+    known = {"ehalab.studies -> ehalab.studies._cli -> ehalab.studies",
+             "ehalab.studies._cli -> ehalab.studies -> ehalab.studies._cli"}
+    assert sorted(set(cycles) - known) == []
+
+
+def test_a_cycle_would_be_found(graph):
+    """The check above can fail: a chain back exists where one is known to."""
+    assert graph.find_shortest_chain(importer="ehalab.paper.reproduce",
+                                     imported="ehalab.model.scenario")
+    assert graph.find_shortest_chain(importer="ehalab.model.scenario",
+                                     imported="ehalab.paper.reproduce") is None
+
+
+def _private_imports(me: str, is_package: bool, text: str) -> list[str]:
+    """``from X import _name`` / ``import X._mod`` in module ``me`` (source ``text``)
+    where the private part belongs to a package ``me`` is not inside of."""
+    pkg = me if is_package else me.rpartition(".")[0]
+    bad = []
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if not target.startswith("ehalab"):
+                continue
+            names = [target + "." + a.name for a in node.names]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names if a.name.startswith("ehalab")]
+        else:
+            continue
+        for full in names:
+            parts = full.split(".")
+            for i, part in enumerate(parts):
+                if part.startswith("_") and not part.startswith("__"):
+                    owner = ".".join(parts[:i])  # the package the private name belongs to
+                    if not (me == owner or me.startswith(owner + ".")):
+                        bad.append(f"{me}:{node.lineno} imports {full}")
+    return bad
+
+
+def test_no_module_imports_another_packages_private_names():
+    """A private name (``_x``) is used only inside the package that owns it: the
+    package's utilities ``ehalab._atomic`` and ``ehalab._optional`` anywhere in ehalab,
+    ``ehalab.studies._spec`` inside ehalab.studies, a module's ``_helper`` in no other
+    module."""
+    bad = [b for p in _sources()
+           for b in _private_imports(_module_name(p), p.name == "__init__.py", p.read_text())]
+    assert bad == []
+
+
+def test_the_private_name_rule_can_fail():
+    """The rule flags what it should (a sibling's private helper, another subpackage's
+    private module) and nothing else."""
+    src = ("from ..model.scenario import _convert\nfrom ..studies import _spec\n"
+           "from .._atomic import write_text\nfrom . import control\nfrom ._x import y\n"
+           "import ehalab.studies._store\n")
+    assert _private_imports("ehalab.sim.probe", False, src) == [
+        "ehalab.sim.probe:1 imports ehalab.model.scenario._convert",
+        "ehalab.sim.probe:2 imports ehalab.studies._spec",
+        "ehalab.sim.probe:6 imports ehalab.studies._store"]
+    assert _private_imports("ehalab.studies.probe", False, src)[:1] == [
+        "ehalab.studies.probe:1 imports ehalab.model.scenario._convert"]
+
+
+@pytest.mark.skipif(shutil.which("lint-imports") is None, reason="import-linter not installed")
+def test_import_linter_contracts_hold():
+    """``lint-imports`` (the contracts of pyproject.toml: the layers, the reference
+    models apart) passes on the source tree, as in .ci/run."""
+    env = {"PYTHONPATH": str(SRC), "PATH": __import__("os").environ["PATH"]}
+    r = subprocess.run(["lint-imports", "--no-cache"], cwd=ROOT, env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
+    assert "0 broken" in r.stdout
