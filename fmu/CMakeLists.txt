@@ -5,7 +5,7 @@
 #   build/fmu_bin/fmi2/ehalab_<model>.so   (binaries/linux64 of an FMI 2 FMU)
 #   build/fmu_bin/fmi3/ehalab_<model>.so   (binaries/x86_64-linux of an FMI 3 FMU)
 #
-# models: plant, pid, smc, asmc, afsmc. src/ehalab/fmi.py assembles the .fmu
+# models: plant, pid, smc, asmc, afsmc. src/ehalab/fmi/export.py assembles the .fmu
 # archives (modelDescription.xml, binary, sources/) from these.
 
 set(EHA_FMU_DIR ${CMAKE_CURRENT_SOURCE_DIR})

@@ -131,3 +131,85 @@ def test_import_linter_contracts_hold():
                        text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
     assert "0 broken" in r.stdout
+
+
+def _doc_layers() -> list[str]:
+    """The layer picture of docs/architecture.md: the first column of the code block
+    after the ``<!-- layers`` marker, top to bottom."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    block = text.split("<!-- layers", 1)[1].split("```", 2)[1]
+    rows = [line.split("  ")[0].strip() for line in block.splitlines() if line.strip()]
+    return [" | ".join(p.strip() for p in r.split("|")) for r in rows]
+
+
+def _contract(contract_id: str) -> dict:
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
+    (c,) = [c for c in cfg["contracts"] if c["id"] == contract_id]
+    return c
+
+
+def test_the_layer_picture_is_the_contract():
+    """docs/architecture.md draws the layers import-linter checks, in the same order, and
+    every subpackage of ehalab (and the command line) stands in it."""
+    layers = [" | ".join(p.strip() for p in row.split("|")) for row in _contract("layers")["layers"]]
+    assert _doc_layers() == layers
+    named = {p.strip() for row in layers for p in row.split("|")}
+    subpackages = {d.name for d in PKG.iterdir() if (d / "__init__.py").is_file()}
+    assert subpackages | {"cli"} == named
+
+
+def test_every_subpackage_says_what_it_may_import():
+    """Each subpackage's __init__ docstring names what lives there and what it may import."""
+    for d in sorted(PKG.iterdir()):
+        init = d / "__init__.py"
+        if init.is_file():
+            doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+            assert "May import" in doc or "may import" in doc, d.name
+
+
+def _from_imports(path: Path, root_pkg: str | None) -> list[tuple[int, str, str]]:
+    """(line, module, name) of every ``from ehalab... import name`` in a file, those inside
+    functions included (most of the package's imports are lazy)."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        if node.level:
+            parts = root_pkg.split(".")
+            target = ".".join(parts[: len(parts) - (node.level - 1)] + ([node.module] if node.module else []))
+        else:
+            target = node.module or ""
+        if target == "ehalab" or target.startswith("ehalab."):
+            out.extend((node.lineno, target, a.name) for a in node.names)
+    return out
+
+
+def test_every_lazy_import_resolves():
+    """Each ``from ehalab.x import y`` in src/, tests/ and benchmarks/ names a module and
+    a name that exist (an import inside a function fails only when it runs; a move can
+    leave one behind)."""
+    import importlib
+
+    files = [(p, _module_name(p)) for p in _sources()]
+    files += [(p, None) for d in ("tests", "benchmarks") for p in sorted((ROOT / d).glob("*.py"))]
+    missing = []
+    for path, mod in files:
+        pkg = None if mod is None else (mod if path.name == "__init__.py" else mod.rpartition(".")[0])
+        for line, target, name in _from_imports(path, pkg):
+            try:
+                m = importlib.import_module(target)
+            except ImportError as exc:
+                if exc.name and not exc.name.startswith("ehalab"):
+                    continue  # an optional dependency missing here
+                missing.append(f"{path.relative_to(ROOT)}:{line}: {target} ({exc})")
+                continue
+            if not hasattr(m, name):
+                try:
+                    importlib.import_module(f"{target}.{name}")
+                except ImportError:
+                    missing.append(f"{path.relative_to(ROOT)}:{line}: {target}.{name}")
+    assert missing == []

@@ -7,7 +7,7 @@
  * a model file (model_plant.c, model_ctrl.c) fills an eha_fmu_model table of
  * callbacks that read/write variables by value reference, initialise and
  * advance one communication step. The value-reference layout below is also
- * what src/ehalab/fmi.py writes into modelDescription.xml. */
+ * what src/ehalab/fmi/export.py writes into modelDescription.xml. */
 #ifndef EHA_FMU_H
 #define EHA_FMU_H
 

@@ -3,7 +3,7 @@
  * eha_solver_advance over each communication step (landing exactly on its
  * end), its outputs from eha_model_outputs at the current state and inputs.
  * The circuit travels in resources/circuit.net (the netlist that
- * src/ehalab/circuit.py writes), compiled at instantiation; its parameter
+ * src/ehalab/model/circuit.py writes), compiled at instantiation; its parameter
  * and output tables are the FMU's parameters and outputs. */
 #include <math.h>
 #include <stdio.h>

@@ -14,7 +14,8 @@ __all__ = ["main"]
 
 def _cmd_run(a: argparse.Namespace) -> int:
     from .model.scenario import load_scenario
-    from .sim.simulate import check_output_path, simulate
+    from .sim.result import check_output_path
+    from .sim.simulate import simulate
 
     if a.output:  # before any work: an unwritable -o must not cost a run
         check_output_path(a.output)

@@ -253,7 +253,7 @@ def grid_margins(L, dt: float, n: int = 20000) -> tuple[float, float, float, flo
 
 
 def table(entries) -> dict:
-    """Margins of bench entries (``ehalab.bench.Entry``) at :data:`OPERATING_SCENARIO`."""
+    """Margins of bench entries (``ehalab.bench.league.Entry``) at :data:`OPERATING_SCENARIO`."""
     try:
         from . import linearize as _lin  # noqa: F401
     except ImportError:

@@ -2,7 +2,7 @@
 
 - **step** references (``reference.kind = "steps"``): per step the overshoot
   [%], the 2 % settling time [s], the 10-90 % rise time [s] and the
-  steady-state error [mm] (:func:`ehalab.metrics.step_info`, relative to the
+  steady-state error [mm] (:func:`ehalab.analysis.metrics.step_info`, relative to the
   step size and from the step instant, as MATLAB's ``stepinfo``); the summary
   line shows the worst overshoot, the longest settling time and the last
   step's steady error;
@@ -46,7 +46,7 @@ class Summary:
         Key -> (value in SI, SI unit, display factor, display unit, label), in
         display order.
     steps : list of dict
-        For step references, one dict of :class:`ehalab.metrics.StepInfo` fields (SI) per step.
+        For step references, one dict of :class:`ehalab.analysis.metrics.StepInfo` fields (SI) per step.
     """
 
     kind: str

@@ -4,7 +4,7 @@ circuit (a rule, :func:`not_applicable`), the nominal model it gets there
 operating point) and the settings that carry a bench entry to the circuit
 (:func:`circuit_overrides`). docs/bench.md, "Circuits", states the rule.
 
-The bench's entries (:data:`ehalab.bench.CONTROLLERS`) are set on the paper
+The bench's entries (:data:`ehalab.bench.league.CONTROLLERS`) are set on the paper
 circuit: their gains and the controllers' defaults are in pump-speed units
 (rad/s) with the paper plant's nominal model (docs/controllers.md, section 1).
 On another circuit:

@@ -18,7 +18,7 @@ What is compared (docs/controllers.md, sections 14-18, and docs/bench.md):
 * :data:`CASES`: the paper's cases (:data:`PAPER_CASES`) and a step and a sine
   case on each other bundled circuit (:data:`CIRCUIT_CASES`); a controller runs
   on a circuit where it applies, with the nominal model from the circuit
-  (:mod:`ehalab.bench_circuits`), and is an n/a row elsewhere. Every controller
+  (:mod:`ehalab.bench.circuits`), and is an n/a row elsewhere. Every controller
   sees the same reference: on step cases every controller (PID included) gets
   the same third-order prefilter (``prefilter_tau`` = 0.3 s), on sine cases
   none does.
@@ -68,7 +68,7 @@ class Entry:
     name : str
         League name.
     builtin : str
-        Built-in controller (:func:`ehalab.controllers.builtin_controllers`).
+        Built-in controller (:func:`ehalab.sim.controllers.builtin_controllers`).
     label : str
         What it is, in a few words.
     gains : dict
@@ -79,7 +79,7 @@ class Entry:
     paper : bool
         The paper's controller as the paper gives it (not tuned here).
     model : str
-        Its nominal plant model, a key of :data:`ehalab.bench_circuits.MODELS`
+        Its nominal plant model, a key of :data:`ehalab.bench.circuits.MODELS`
         (``"none"``, ``"velocity"``, ``"third-order"``, ``"pump-force"``): decides
         the circuits it applies to (docs/bench.md, "Circuits").
     needs : tuple of str
@@ -373,7 +373,7 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     progress : bool
         Progress bar over all runs.
     margins : bool
-        Add the frequency-domain section (:mod:`ehalab.margins`).
+        Add the frequency-domain section (:mod:`ehalab.analysis.margins`).
 
     Returns
     -------

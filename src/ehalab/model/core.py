@@ -118,7 +118,7 @@ class Model:
     Parameters
     ----------
     netlist : str
-        The circuit as the core's netlist text (see :mod:`ehalab.circuit`).
+        The circuit as the core's netlist text (see :mod:`ehalab.model.circuit`).
 
     Raises
     ------

@@ -790,7 +790,7 @@ def reference_markdown() -> str:
            '`"90 deg"`, not `"90 deg**2"`): pint alone would silently lose factors of 2 pi.',
            "numpy scalars and 1-d arrays are accepted as values; one key given twice, in any",
            "two spellings (`\"plant.load.mass\"` and `load.mass` under `[plant]`), is refused.",
-           "Generated from `ehalab.scenario.schema()`: do not edit by",
+           "Generated from `ehalab.model.scenario.schema()`: do not edit by",
            "hand, run `ehalab keys --markdown > docs/scenario-reference.md`.", "",
            "Cross-checks beyond the ranges: `plant.cylinder.rod_diameter` < piston diameter;",
            "`plant.initial.position` within the stroke; vapour pressure below tank pressure;",

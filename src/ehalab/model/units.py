@@ -44,7 +44,7 @@ def _registry():
 
 
 def __getattr__(name: str):
-    if name == "ureg":  # ``from ehalab.units import ureg`` still works
+    if name == "ureg":  # ``from ehalab.model.units import ureg`` still works
         return registry()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

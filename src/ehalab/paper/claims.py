@@ -11,7 +11,7 @@ quantitative statement of section 4 with
 * whether ehalab reproduces it (``reproduced``) and, where it does not or
   where the text must be read in a particular way, the reason (``note``).
 
-``ehalab reproduce`` (:mod:`ehalab.reproduce`) evaluates the claims for its
+``ehalab reproduce`` (:mod:`ehalab.paper.reproduce`) evaluates the claims for its
 report, ``docs/paper-reproduction.md`` tabulates them and
 ``tests/test_reproduction.py`` asserts that every claim still comes out as
 ``reproduced`` says. The paper: Tho, Phuong and Danh, *Development of an
@@ -19,7 +19,7 @@ Adaptive Fuzzy Sliding Mode Controller of an Electrohydraulic Actuator Based
 on a Virtual Prototyping*, section 4.2.
 
 Runs are passed as a mapping ``{(scenario_name, controller): Result}``
-(see :func:`ehalab.reproduce.run_cases`).
+(see :func:`ehalab.paper.reproduce.run_cases`).
 """
 
 from __future__ import annotations
@@ -799,7 +799,7 @@ def evaluate(claim: Claim, runs: Runs) -> Outcome:
 
 
 #: ``runner(case, overrides) -> {(case, controller): Result}``: the case's
-#: compared controllers run with the overrides (see :func:`ehalab.reproduce.range_runner`)
+#: compared controllers run with the overrides (see :func:`ehalab.paper.reproduce.range_runner`)
 Runner = Callable[[str, Mapping[str, float]], Runs]
 
 
@@ -830,7 +830,7 @@ def check_ranges(outcome: Outcome, runner: Runner) -> Outcome:
         The claim evaluated at the defaults (:func:`evaluate`).
     runner : callable
         ``runner(case, overrides) -> {(case, controller): Result}``
-        (:func:`ehalab.reproduce.range_runner`).
+        (:func:`ehalab.paper.reproduce.range_runner`).
 
     Returns
     -------

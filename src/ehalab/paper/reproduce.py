@@ -1,6 +1,6 @@
 """``ehalab reproduce``: the paper's section 4 in one command.
 
-Runs every case of :data:`ehalab.paper.CASES` with every controller its
+Runs every case of :data:`ehalab.paper.claims.CASES` with every controller its
 scenario compares, then writes to the output folder::
 
     runs/<scenario>__<controller>.csv   one time series per run (SI units)
@@ -10,7 +10,7 @@ scenario compares, then writes to the output folder::
 
 From Python::
 
-    from ehalab.reproduce import reproduce
+    from ehalab.paper.reproduce import reproduce
     summary = reproduce("reproduce-out")
 """
 
@@ -51,7 +51,7 @@ class FigureSpec:
     case : str
         Scenario name.
     kind : str
-        Function of :mod:`ehalab.plots`.
+        Function of :mod:`ehalab.paper.plots`.
     controllers : tuple of str
         The runs drawn.
     title : str
@@ -169,9 +169,9 @@ def _finite(x: float) -> float | None:
 
 
 def metrics_rows(runs: dict) -> list[dict]:
-    """One row of metrics per run (SI units; see :mod:`ehalab.metrics`).
+    """One row of metrics per run (SI units; see :mod:`ehalab.analysis.metrics`).
 
-    Every row holds the :func:`ehalab.metrics.summary` keys over the whole run,
+    Every row holds the :func:`ehalab.analysis.metrics.summary` keys over the whole run,
     ``max_abs_error_steady`` over the case's steady window (``t >= t_steady``,
     sine cases) and, for step references, the worst overshoot [%] and 2 %
     settling time [s] over the steps (NaN -> None: not settled before the
@@ -350,7 +350,7 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
     out_dir : str or Path
         Output folder (created).
     cases : sequence of str, optional
-        Scenario names or prefixes; default every case of :data:`ehalab.paper.CASES`.
+        Scenario names or prefixes; default every case of :data:`ehalab.paper.claims.CASES`.
     progress : bool
         Print one progress line per run and per figure to stderr.
     dpi : float
@@ -359,7 +359,7 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
         Figure formats.
     ranges : bool
         Also run every ``reproduced`` / ``calibrated`` claim at the ends of its
-        ranges (:func:`ehalab.paper.check_ranges`; about 150 more runs).
+        ranges (:func:`ehalab.paper.claims.check_ranges`; about 150 more runs).
 
     Returns
     -------
@@ -457,7 +457,7 @@ def add_cli(subparsers) -> None:
 
 
 def range_runner(progress: bool = False):
-    """A cached :data:`ehalab.paper.Runner`: ``runner(case, overrides)`` runs
+    """A cached :data:`ehalab.paper.claims.Runner`: ``runner(case, overrides)`` runs
     every controller the case compares with the overrides applied."""
     from ..model.scenario import load_scenario
     from ..sim.simulate import simulate

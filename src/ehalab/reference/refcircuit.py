@@ -2,7 +2,7 @@
 "the component library"), assembled from a circuit's netlist: the right-hand
 side of any circuit written from the documented equations, not from the C code,
 to cross-check the C components (tests/test_circuits.py) the way
-:func:`ehalab.refmodel.python_rhs` checks the paper circuit as a whole.
+:func:`ehalab.reference.refmodel.python_rhs` checks the paper circuit as a whole.
 
 Only the circuit's structure (the netlist) and the parameter values come from
 ehalab; the state layout follows the documented rule (dynamic states in

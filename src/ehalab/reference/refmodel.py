@@ -202,7 +202,7 @@ def simulate_scipy(scenario: str | Scenario, controller, method: str = "Radau",
     scenario : str or Scenario
         The scenario.
     controller : object
-        A Python controller (``reset``/``step``), e.g. :class:`ehalab.controllers.PID`,
+        A Python controller (``reset``/``step``), e.g. :class:`ehalab.sim.controllers.PID`,
         or None with ``u_sequence``.
     method : str
         solve_ivp method (``Radau``, ``LSODA``, ``BDF`` ...).

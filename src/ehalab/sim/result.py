@@ -185,7 +185,7 @@ class Result:
         return writers[Path(path).suffix.lower()](path)
 
     def metrics(self, t_start: float | None = None) -> dict[str, float]:
-        """Standard metrics of :mod:`ehalab.metrics` for this run (the same keys
+        """Standard metrics of :mod:`ehalab.analysis.metrics` for this run (the same keys
         for every scenario, as the studies tabulate them; :meth:`summary` has
         the figures that fit the scenario: overshoot and settling of a step ...).
 
@@ -205,7 +205,7 @@ class Result:
                                q_pump=d["q_pump"] if hyd else None)
 
     def summary(self):
-        """The summary that fits the scenario, with units (:mod:`ehalab.summary`):
+        """The summary that fits the scenario, with units (:mod:`ehalab.analysis.summary`):
         step: overshoot, settling and rise time, steady error; sine: steady
         max ``|e|`` and RMSE; open loop: speeds and pressures. ``print(res.summary())``;
         ``.values()`` gives the figures in SI units, ``.steps`` each step's."""
@@ -221,7 +221,7 @@ class Result:
         ----------
         signals : list of str, optional
             Columns to draw (``e`` = tracking error), default
-            :data:`ehalab.runplot.DEFAULT_SIGNALS`.
+            :data:`ehalab.sim.runplot.DEFAULT_SIGNALS`.
         path : str or Path, optional
             Also write the figure there (``.png``, ``.pdf`` or ``.svg``).
 

@@ -82,7 +82,7 @@ def write_csv_text(path: str | Path, text: str, columns: list[str], title: str =
     text : str
         The complete CSV text (header row of ``columns``, then the rows).
     columns : list of str
-        Column names, named as in :data:`ehalab.columns.COLUMNS`.
+        Column names, named as in :data:`ehalab.model.columns.COLUMNS`.
     title : str
         What the run is (scenario / controller), stored in the sidecar.
     circuit : Circuit, optional
@@ -104,7 +104,7 @@ def write_parquet(df, path: str | Path, title: str = "", circuit=None) -> Path:
     Parameters
     ----------
     df : pandas.DataFrame
-        Columns named as in :data:`ehalab.columns.COLUMNS`.
+        Columns named as in :data:`ehalab.model.columns.COLUMNS`.
     path : str or Path
         The ``.parquet`` file.
     title : str

@@ -80,7 +80,7 @@ def draw(fig, data: Mapping[str, np.ndarray], signals: Sequence[str] | None = No
         :data:`DEFAULT_SIGNALS` (those present).
     units : mapping of str to str, optional
         SI unit of each column for signals outside :data:`PANELS` (default
-        :func:`ehalab.columns.unit`).
+        :func:`ehalab.model.columns.unit`).
     title : str
         Figure title.
 

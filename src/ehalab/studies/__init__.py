@@ -14,6 +14,9 @@ batch), so an interrupted study continues with ``resume=True``.
 >>> res.df[["plant.load.mass", "itae", "status"]]          # doctest: +SKIP
 
 See ``docs/studies.md``.
+
+May import: ``ehalab.paper`` (the report's style), ``ehalab.analysis``, ``ehalab.sim``,
+``ehalab.model`` and the package's utilities.
 """
 
 from __future__ import annotations

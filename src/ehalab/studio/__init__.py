@@ -5,6 +5,9 @@
 every controller gain and plant key is a slider or number field built from
 the scenario schema; every change re-simulates the scenario and redraws the
 plots and the metrics. See ``docs/studio.md``.
+
+May import: every layer below it (``ehalab.studies``, ``ehalab.paper``, ``ehalab.sim``,
+``ehalab.model`` ...), never ``ehalab.cli``.
 """
 
 from __future__ import annotations

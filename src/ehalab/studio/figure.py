@@ -1,6 +1,6 @@
 """The studio's plots as one matplotlib figure (PNG or SVG export): the
 panels of :func:`ehalab.studio.api.panels`, the same as the page's, in the
-style of ehalab's paper figures (:data:`ehalab.plots.STYLE`)."""
+style of ehalab's paper figures (:data:`ehalab.paper.plots.STYLE`)."""
 
 from __future__ import annotations
 
