@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import subprocess_env
 
 import ehalab
+from conftest import subprocess_env
 from ehalab.analysis.excite import design
 from ehalab.analysis.fit import fit
-from ehalab.datafile import Data
+from ehalab.model.datafile import Data
 
 SC = "eha-paper-openloop"
 OVER = {"plant.initial.position": "50 mm", "plant.cylinder.coulomb_friction": "150 N"}

@@ -20,8 +20,8 @@ import ehalab
 from conftest import subprocess_env
 from ehalab.analysis.fit import fit
 from ehalab.analysis.fit_demo import NOISE, PARAMS, TRUTH, experiment, write_csv
-from ehalab.datafile import DataError, read_data
-from ehalab.scenario import ScenarioError
+from ehalab.model.datafile import DataError, read_data
+from ehalab.model.scenario import ScenarioError
 
 SC = "eha-paper-openloop"
 OVER = {"plant.initial.position": "50 mm"}
@@ -273,7 +273,7 @@ def _scipy_rig(seed: int, cmd_seed: int, duration: float = 2.0, ts: float = 1e-3
     from scipy.integrate import solve_ivp
 
     from ehalab.analysis.fit_demo import command
-    from ehalab.datafile import Data
+    from ehalab.model.datafile import Data
 
     beta, eta, c, fc = 1.2e9, 0.9, 1500.0, 150.0
     a1, m, f, disp, v0 = math.pi / 4 * 0.02**2, 100.0, 1000.0, 24e-6, 5e-5

@@ -10,7 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..scenario import ScenarioError
+from ..model.scenario import ScenarioError
 from ._fitsim import Experiment, evaluate
 
 __all__ = ["Problem", "nuisance"]
@@ -25,7 +25,7 @@ def nuisance(exps: list[Experiment]) -> list[tuple[object, int]]:
     :data:`NUISANCE_WIDTH` noise levels. An open-loop run integrates the flow, so
     the first sample's noise would shift every later position (and, in a closed
     circuit, the pressure level) and bias the parameters."""
-    from .fit import Param
+    from .fit_params import Param
 
     out = []
     for e, exp in enumerate(exps):

@@ -14,17 +14,34 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _core
-from ..datafile import Data, replay_scenario
-from ..scenario import Scenario, ScenarioError
-from ..simulate import _failure_message
-from ..studies._batch import _lib, _solver_buffer
+from ..model import core as _core
+from ..model.datafile import Data, replay_scenario
+from ..model.scenario import SOLVERS, Scenario, ScenarioError
+from ..sim.plant import failure_message
 
 __all__ = ["Experiment", "noise_level", "evaluate", "workers"]
 
+_lib = _core.lib
 _dp = C.POINTER(C.c_double)
 _ip = C.POINTER(C.c_int)
 _lp = C.POINTER(C.c_long)
+# eha_batch.h (the same declaration as the studies' runner)
+_lib.eha_batch_run.restype = C.c_int
+_lib.eha_batch_run.argtypes = [
+    C.c_void_p, C.c_int, _dp, C.c_int, _dp, C.c_int, C.c_void_p, C.c_void_p, C.c_void_p,
+    C.c_int, C.c_void_p, C.c_double, C.c_long, C.c_double, _dp,
+    _dp, _ip, _dp, _ip, _dp, _lp, _dp]
+_lib.eha_batch_metric_count.restype = C.c_int
+_lib.eha_batch_metric_count.argtypes = []
+
+
+def _solver_buffer(v: dict) -> C.Array:
+    buf = _core.buffer(1)
+    rc = _lib.eha_solver_init(buf, SOLVERS[v["sim.solver"]], v["sim.step"], v["sim.rtol"])
+    if rc:
+        raise ScenarioError(f"sim.solver/sim.step/sim.rtol: {_core.status_name(rc)}")
+    _lib.eha_solver_set_limits(buf, 1e-13, 0.0, int(v["sim.max_steps"]))
+    return buf
 
 
 def workers() -> int:
@@ -54,7 +71,7 @@ class Experiment:
     data : Data
         The measurement.
     scenario : Scenario
-        The replay (:func:`ehalab.datafile.replay_scenario`) at the start values.
+        The replay (:func:`ehalab.model.datafile.replay_scenario`) at the start values.
     signals : list of str
         Compared signals.
     sigma : dict of str to float
@@ -222,7 +239,7 @@ def evaluate(exp: Experiment, plant: np.ndarray, pool: ThreadPoolExecutor | None
                                     f"{_core.status_name(int(status[j]))}")
             else:
                 res[i] = None
-                exp.last_failure = _failure_message(
+                exp.last_failure = failure_message(
                     int(status[j]), float(fail_t[j]), fail_y[j],
                     exp.scenario.circuit.model.state_names[: len(fail_y[j])])
     return res

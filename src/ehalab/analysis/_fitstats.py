@@ -89,7 +89,7 @@ def _validation(prob, z, vals) -> tuple[dict[str, float], list[np.ndarray]]:
             pv[keys.index(k[len("plant."):])] = v
         r = evaluate(exp, pv[None, :], prob.pool)[0]
         if r is None:
-            from ..scenario import ScenarioError
+            from ..model.scenario import ScenarioError
 
             raise ScenarioError(f"fit --validate {exp.data.source}: {exp.last_failure}")
         rows.append(r)
@@ -118,7 +118,7 @@ def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base,
     """
     from scipy import stats
 
-    from .fit import FitResult
+    from ._fitresult import FitResult
 
     n = z.size
     r0, jz = prob.jacobian(z)

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..datafile import Data
-from ..scenario import Scenario, ScenarioError, load_scenario
+from ..model.datafile import Data
+from ..model.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = ["Candidate", "candidates", "design", "add_cli", "FAMILIES"]
 
@@ -105,7 +105,7 @@ def _shape(family: str, band: tuple[float, float], t: np.ndarray, seed: int) -> 
 
 def _inside(sc: Scenario, t: np.ndarray, u: np.ndarray) -> bool:
     """The nominal run keeps the stroke and pressure margins (and does not fail)."""
-    from ..simulate import SimulationError, simulate
+    from ..sim.simulate import SimulationError, simulate
 
     v = sc.values
     try:
@@ -188,7 +188,7 @@ def design(scenario: str | Path | Scenario, params: list[str], duration: float =
     """
     from ._fitproblem import Problem, nuisance
     from ._fitsim import Experiment, workers
-    from .fit import _sigma, parse_param
+    from .fit_params import noise_levels, parse_param
 
     base = load_scenario(scenario, overrides)
     over = {"sim.duration": duration, "default_controller": "openloop"}
@@ -196,14 +196,14 @@ def design(scenario: str | Path | Scenario, params: list[str], duration: float =
         over["sim.sample_time"] = sample_time
     sc = base.with_overrides(over)
     plist = [parse_param(p, sc) for p in params]
-    sigma = {"x": 5e-6, "p1": 5e3, "p2": 5e3, **_sigma(weights, sc)}
+    sigma = {"x": 5e-6, "p1": 5e3, "p2": 5e3, **noise_levels(weights, sc)}
     cands, rejected = candidates(sc, families, seed)
     design.rejected = rejected
     if not cands:
         raise ScenarioError("excite: no candidate keeps the piston inside 5-95 % of the stroke "
                             "and the pressures below 90 % of the relief setting; start "
                             "mid-stroke (plant.initial.position) or shorten --duration")
-    from ..simulate import simulate
+    from ..sim.simulate import simulate
 
     with ThreadPoolExecutor(workers()) as pool:
         for c in cands:
@@ -249,10 +249,10 @@ def _write(best: Candidate, sc: Scenario, out: Path) -> Path:
 
 
 def _cmd_excite(a) -> int:
-    from .fit_report import _weights
+    from .fit_params import parse_weights
 
     ranked = design(a.scenario, a.param, a.duration, a.sample_time,
-                    a.families.split(","), _weights(a.weights), a.set)
+                    a.families.split(","), parse_weights(a.weights), a.set)
     keys = [p.split("=")[0] for p in a.param]
     for r in getattr(design, "rejected", []):
         print(f"{r}: no amplitude keeps the stroke and pressure limits")
@@ -278,7 +278,7 @@ def add_cli(sub) -> None:
     sub : argparse subparsers
         Where to add the command.
     """
-    from ..units import to_si
+    from ..model.units import to_si
 
     p = sub.add_parser("excite", help="propose the rig command that tells the most about the "
                        "listed parameters (D-optimal, docs/identification.md)")

@@ -21,232 +21,29 @@ stderr, taken in log space for a ``:log`` parameter.
 from __future__ import annotations
 
 import math
-import re
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..datafile import Data, read_data
-from ..scenario import Scenario, ScenarioError, load_scenario
-from ..units import UnitError, to_si
+from ..model.datafile import Data, read_data
+from ..model.scenario import Scenario, ScenarioError, load_scenario
 from ._fitproblem import Problem, nuisance
+from ._fitresult import FitResult
 from ._fitsim import Experiment, workers
 from ._fitstats import statistics
+from .fit_params import Param, noise_levels, parse_param
 
 __all__ = ["Param", "FitResult", "fit", "parse_param"]
-
-_PARAM = re.compile(r"^(?P<key>[\w.]+)=(?P<lo>[^:]+):(?P<hi>[^:]+)(?P<opts>(:(log|each))*)$")
-
-
-@dataclass(frozen=True)
-class Param:
-    """One fitted parameter.
-
-    Attributes
-    ----------
-    key : str
-        Scenario key (``plant.fluid.bulk_modulus``).
-    lo, hi : float
-        Bounds in the key's SI unit.
-    log : bool
-        Searched log-spaced (for a parameter spanning decades).
-    each : bool
-        One value per experiment (a load mass that differs between runs), else shared.
-    unit : str
-        The key's SI unit.
-    """
-
-    key: str
-    lo: float
-    hi: float
-    log: bool = False
-    each: bool = False
-    unit: str = ""
-
-    def to_z(self, p: float) -> float:
-        """Scaled coordinate in [0, 1] of value ``p``."""
-        if self.log:
-            return math.log(p / self.lo) / math.log(self.hi / self.lo)
-        return (p - self.lo) / (self.hi - self.lo)
-
-    def from_z(self, z: float) -> float:
-        """Value of the scaled coordinate ``z``."""
-        z = min(max(z, 0.0), 1.0)
-        if self.log:
-            return self.lo * (self.hi / self.lo) ** z
-        return self.lo + z * (self.hi - self.lo)
-
-
-def parse_param(text: str, scenario: Scenario) -> Param:
-    """Read ``KEY=LOW:HIGH[:log][:each]`` (units accepted) against the scenario's schema.
-
-    Parameters
-    ----------
-    text : str
-        E.g. ``plant.fluid.bulk_modulus=0.5GPa:3GPa:log``.
-    scenario : Scenario
-        Whose keys are admissible (plant keys of its circuit).
-
-    Returns
-    -------
-    Param
-        The parameter with SI bounds.
-
-    Raises
-    ------
-    ScenarioError
-        Unknown or non-plant key, unreadable bounds, bounds the wrong way round or
-        outside the key's limits, a log range not above zero.
-    """
-    from ..scenario import _schema, _suggest
-
-    m = _PARAM.match(text.replace(" ", "")) if isinstance(text, str) else None
-    if m is None:
-        raise ScenarioError(f"--param {text!r}: expected KEY=LOW:HIGH[:log][:each], e.g. "
-                            "plant.fluid.bulk_modulus=0.5GPa:3GPa:log")
-    key = m["key"]
-    sch = _schema(scenario.circuit)
-    if key not in sch or not key.startswith("plant.") or sch[key].kind != "float":
-        hint = _suggest(key, {k: v for k, v in sch.items() if k.startswith("plant.")})
-        raise ScenarioError(f"--param {key}: not a plant parameter of circuit "
-                            f"{scenario.circuit.name}{hint} (ehalab keys plant)")
-    k = sch[key]
-    try:
-        lo, hi = (to_si(m[b], k.unit, f"--param {key} {b}") for b in ("lo", "hi"))
-    except UnitError as exc:
-        raise ScenarioError(str(exc)) from None
-    opts = set(filter(None, m["opts"].split(":")))
-    if not lo < hi:
-        raise ScenarioError(f"--param {key}={m['lo']}:{m['hi']}: the lower bound {lo:g} "
-                            f"{k.unit} must be below the upper bound {hi:g} {k.unit}")
-    if (k.lo is not None and lo < k.lo) or (k.hi is not None and hi > k.hi):
-        raise ScenarioError(f"--param {key}: bounds [{lo:g}, {hi:g}] {k.unit} leave the key's "
-                            f"limits [{k.lo:g}, {k.hi:g}] {k.unit}")
-    if "log" in opts and lo <= 0:
-        raise ScenarioError(f"--param {key}: a :log range needs a lower bound above 0 "
-                            f"(got {lo:g} {k.unit})")
-    return Param(key, lo, hi, "log" in opts, "each" in opts, k.unit)
-
-
-@dataclass
-class FitResult:
-    """What a fit found (every value SI).
-
-    Attributes
-    ----------
-    names : list of str
-        The fitted quantities: the key, or ``KEY@i`` for a per-experiment one (i from 1).
-    values, stderr : ndarray
-        Estimates and standard errors.
-    ci95 : ndarray
-        ``[n, 2]`` 95 % intervals.
-    units : list of str
-        SI unit of each.
-    correlation : ndarray
-        Correlation matrix of the estimates.
-    rank, condition : int, float
-        Rank and condition number of the scaled sensitivity matrix.
-    unidentifiable : list of str
-        Plain messages naming what the data cannot tell apart (empty when all is fine).
-    sensitivity : list of tuple
-        (name, RMS change of the weighted residual per 1 % change of the value),
-        largest first.
-    rmse, validation : dict of str to float
-        RMSE per signal over the fitted / held-out experiments [SI].
-    cost, cost_start : float
-        Final and starting cost (half the sum of squared weighted residuals).
-    evaluations, seconds : int, float
-        Simulations run and wall time.
-    interrupted : bool
-        Ctrl-C stopped the search: the values are the best point found.
-    n_user : int
-        The first ``n_user`` names are the listed parameters; the rest are the
-        experiments' initial states (``plant.initial.*@i``, nuisance parameters).
-    """
-
-    names: list[str]
-    values: np.ndarray
-    stderr: np.ndarray
-    ci95: np.ndarray
-    units: list[str]
-    correlation: np.ndarray
-    rank: int
-    condition: float
-    unidentifiable: list[str]
-    sensitivity: list[tuple[str, float]]
-    rmse: dict[str, float]
-    validation: dict[str, float]
-    cost: float
-    cost_start: float
-    evaluations: int
-    seconds: float
-    interrupted: bool = False
-    message: str = ""
-    n_user: int = 0
-    experiments: list[Experiment] = field(default_factory=list, repr=False)
-    validations: list[Experiment] = field(default_factory=list, repr=False)
-    params: list[Param] = field(default_factory=list, repr=False)
-    base: Scenario | None = field(default=None, repr=False)
-    series: dict[str, list[np.ndarray]] = field(default_factory=dict, repr=False)
-
-    def value(self, name: str) -> float:
-        """Estimate of one fitted quantity (a key or ``KEY@i``)."""
-        return float(self.values[self.names.index(name)])
-
-    def to_json(self) -> dict[str, Any]:
-        """The ``fit.json`` document (DESIGN.md's identification interface)."""
-        from .fit_report import to_json
-
-        return to_json(self)
-
-    def scenario(self, experiment: int | None = None) -> Scenario:
-        """The base scenario with the fitted values (per-experiment ones: that
-        experiment's, 1-based; default their mean).
-
-        Parameters
-        ----------
-        experiment : int, optional
-            Which experiment's per-experiment values to take.
-        """
-        from .fit_report import fitted_overrides
-
-        return self.base.with_overrides(fitted_overrides(self, experiment))
-
-    def summary(self) -> str:
-        """A table of the estimates, their intervals and the checks, with units."""
-        from .fit_report import summary
-
-        return summary(self)
-
 
 def _experiments(base: Scenario, files, maps, signals, sigma, rtol) -> list[Experiment]:
     out = []
     for f in files:
         data = f if isinstance(f, Data) else read_data(f, maps, base.circuit)
         out.append(Experiment.build(base, data, signals, sigma, rtol))
-    return out
-
-
-def _sigma(weights: dict[str, Any] | None, base: Scenario) -> dict[str, float]:
-    """``{signal: noise sd}`` from values with units (``{"x": "5 um"}``)."""
-    from ..columns import table
-
-    units = {c: u for c, (u, _) in table(base.circuit).items()}
-    out = {}
-    for s, v in (weights or {}).items():
-        if s not in units:
-            raise ScenarioError(f"--weights {s}: not a result column ({', '.join(list(units))})")
-        try:
-            out[s] = to_si(v, units[s], f"--weights {s}")
-        except UnitError as exc:
-            raise ScenarioError(str(exc)) from None
-        if not out[s] > 0:
-            raise ScenarioError(f"--weights {s} = {v!r}: a noise level must be above 0")
     return out
 
 
@@ -263,7 +60,7 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
     scenario : str, Path or Scenario
         The plant (its values are the start of the search).
     data : list
-        Data files (or :class:`~ehalab.datafile.Data`), one experiment each, with the
+        Data files (or :class:`~ehalab.model.datafile.Data`), one experiment each, with the
         command ``u`` the plant got and the measured signals.
     params : list
         ``KEY=LOW:HIGH[:log][:each]`` strings or :class:`Param`.
@@ -275,7 +72,7 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
     validate : list, optional
         Held-out data files: the fitted model's RMSE on them.
     maps : list of str, optional
-        ``COLUMN=SIGNAL[UNIT]`` for foreign files (:func:`ehalab.datafile.parse_map`).
+        ``COLUMN=SIGNAL[UNIT]`` for foreign files (:func:`ehalab.model.datafile.parse_map`).
     overrides : list or dict, optional
         Scenario overrides (``--set``).
     starts : int
@@ -310,7 +107,7 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
     dup = {p.key for p in plist if sum(q.key == p.key for q in plist) > 1}
     if dup:
         raise ScenarioError(f"--param {sorted(dup)[0]}: given twice")
-    sigma = _sigma(weights, base)
+    sigma = noise_levels(weights, base)
     exps = _experiments(base, data, maps, signals, sigma, rtol)
     vals = _experiments(base, validate or [], maps, signals, sigma, rtol)
     with ThreadPoolExecutor(workers()) as pool:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..datafile import Data
+from ..model.datafile import Data
 
 __all__ = ["SCENARIO", "BASE", "NOISE", "QUANTUM", "TRUTH", "PARAMS", "command", "experiment",
            "write_csv"]
@@ -68,10 +68,10 @@ def experiment(noise_seed: int, duration: float = 2.0, ts: float = 1e-3, truth: 
     Returns
     -------
     tuple
-        (:class:`~ehalab.datafile.Data` with noise and quantisation, the noise-free Result).
+        (:class:`~ehalab.model.datafile.Data` with noise and quantisation, the noise-free Result).
     """
-    from ..scenario import load_scenario
-    from ..simulate import simulate
+    from ..model.scenario import load_scenario
+    from ..sim.simulate import simulate
 
     t = np.arange(int(round(duration / ts)) + 1) * ts
     sc = load_scenario(SCENARIO, {**BASE, "sim.sample_time": ts, "sim.duration": t[-1],

@@ -14,6 +14,9 @@ batch), so an interrupted study continues with ``resume=True``.
 >>> res.df[["plant.load.mass", "itae", "status"]]          # doctest: +SKIP
 
 See ``docs/studies.md``.
+
+May import: ``ehalab.paper`` (the report's style), ``ehalab.analysis``, ``ehalab.sim``,
+``ehalab.model`` and the package's utilities.
 """
 
 from __future__ import annotations
@@ -30,9 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core
-from ..scenario import Scenario, ScenarioError, load_scenario
-from ..scenario import _schema as _scenario_schema
+from ..model import core as _core
+from ..model.scenario import Scenario, ScenarioError, load_scenario
+from ..model.scenario import circuit_schema as _scenario_schema
 from ._batch import METRIC_UNITS, METRICS, Task, batch_run, prepare, run_task
 from ._exec import (
     EXECUTORS,
@@ -40,6 +43,7 @@ from ._exec import (
     SerialExecutor,
     StudyInterrupted,
     check_executor,
+    cpu_count,
     interrupts,
     open_executor,
     pump,
@@ -67,7 +71,7 @@ __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_res
            "METRICS", "METRIC_UNITS", "Axis", "Dist", "TuneParam", "parse_vary", "parse_dist",
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
            "SerialExecutor", "EXECUTORS", "StudyExistsError", "StudyLockedError",
-           "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli"]
+           "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count"]
 
 #: columns every results row starts with
 BASE_COLUMNS = ["run", "seed", "status", "error", "code", "fail_t"]

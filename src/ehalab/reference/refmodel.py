@@ -13,9 +13,9 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import _core
-from .scenario import Scenario, load_scenario
-from .simulate import Measurement
+from ..model import core as _core
+from ..model.scenario import Scenario, load_scenario
+from ..sim.control import Measurement
 
 __all__ = ["CoreRHS", "python_rhs", "simulate_scipy", "PAPER_STATES"]
 
@@ -202,7 +202,7 @@ def simulate_scipy(scenario: str | Scenario, controller, method: str = "Radau",
     scenario : str or Scenario
         The scenario.
     controller : object
-        A Python controller (``reset``/``step``), e.g. :class:`ehalab.controllers.PID`,
+        A Python controller (``reset``/``step``), e.g. :class:`ehalab.sim.controllers.PID`,
         or None with ``u_sequence``.
     method : str
         solve_ivp method (``Radau``, ``LSODA``, ``BDF`` ...).

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import core as _core
 from .circuit import DEFAULT_CIRCUIT, Circuit, CircuitError, load_circuit
 from .units import UnitError, to_si
 
@@ -125,7 +125,7 @@ def schema(circuit: str | Circuit = DEFAULT_CIRCUIT) -> dict[str, Key]:
     dict of str to Key
         Dotted key -> its unit, default, admissible range and description.
     """
-    return dict(_schema(circuit if isinstance(circuit, Circuit) else load_circuit(circuit)))
+    return dict(circuit_schema(circuit if isinstance(circuit, Circuit) else load_circuit(circuit)))
 
 
 def _schema_list(circ: Circuit) -> list[Key]:
@@ -176,7 +176,14 @@ def _schema_list(circ: Circuit) -> list[Key]:
 _SCHEMAS: dict[str, dict[str, Key]] = {}
 
 
-def _schema(circ: Circuit | None = None) -> dict[str, Key]:
+def circuit_schema(circ: Circuit | None = None) -> dict[str, Key]:
+    """The schema of a loaded circuit, remembered (not a copy: do not modify it).
+
+    Parameters
+    ----------
+    circ : Circuit, optional
+        The circuit (default: the paper's).
+    """
     if circ is None:
         circ = load_circuit(DEFAULT_CIRCUIT)
     tag = circ.netlist + circ.command[0]
@@ -232,11 +239,21 @@ def _plain(value: Any, key: str) -> Any:
 def _suggest(key: str, sch: dict[str, Key] | None = None) -> str:
     import difflib
 
-    m = difflib.get_close_matches(key, list(sch or _schema()), n=1)
+    m = difflib.get_close_matches(key, list(sch or circuit_schema()), n=1)
     return f" (did you mean {m[0]!r}?)" if m else ""
 
 
-def _convert(k: Key, value: Any) -> Any:
+def convert_value(k: Key, value: Any) -> Any:
+    """One value of key ``k`` checked and converted to SI (a :class:`ScenarioError` naming
+    the key, the value and the limit otherwise).
+
+    Parameters
+    ----------
+    k : Key
+        The key.
+    value : object
+        Number, quantity string, string or list, as in a scenario file.
+    """
     if k.kind == "str":
         if not isinstance(value, str):
             raise ScenarioError(f"{k.key} = {value!r}: expected a string")
@@ -343,7 +360,7 @@ class Scenario:
         """
         flat = _flatten(data, source=source)
         circ = _circuit_of(flat.get("circuit", DEFAULT_CIRCUIT), source)
-        sch = _schema(circ)
+        sch = circuit_schema(circ)
         vals = {k: copy.deepcopy(v.default) for k, v in sch.items()}
         for key, value in flat.items():
             if key not in sch:
@@ -351,7 +368,7 @@ class Scenario:
                                     + (f" for circuit {circ.name}" if key.startswith("plant.")
                                        else ""))
             flat[key] = value = _plain(value, key)
-            vals[key] = _convert(sch[key], value)
+            vals[key] = convert_value(sch[key], value)
         sc = cls(vals, source, dict(flat))
         sc._circuit = circ
         sc.tables = dict(tables or {})
@@ -384,7 +401,7 @@ class Scenario:
                 raw[key] = val
                 continue
             name, i = m["key"], int(m["i"])  # one entry of a list key: KEY[i]=VALUE
-            k = _schema().get(name)
+            k = circuit_schema().get(name)
             if k is None or k.kind != "list":
                 raise ScenarioError(f"{key}: {name!r} is not a list-valued key{_suggest(name)}")
             lst = list(raw.get(name, self.values[name]))
@@ -418,9 +435,14 @@ class Scenario:
         """
         if prefix not in ("reference", "load", "command"):
             raise ScenarioError(f"with_table: {prefix!r} is not reference, load or command")
+        from .datafile import DataError, check_table
+
         t = np.ascontiguousarray(times, dtype=float)
         v = np.ascontiguousarray(values, dtype=float)
-        _check_table(prefix, t, v, "with_table")
+        try:
+            check_table(prefix, t, v, "with_table")
+        except DataError as exc:
+            raise ScenarioError(str(exc)) from None
         raw = {k: x for k, x in self.raw.items()
                if k not in (f"{prefix}.file", f"{prefix}.column", f"{prefix}.times",
                             f"{prefix}.values")}
@@ -478,7 +500,12 @@ class Scenario:
         for sig in ("reference", "load", "command"):
             kind = v[f"{sig}.kind"]
             if v[f"{sig}.file"]:
-                self.tables[sig] = _file_table(self, sig)
+                from .datafile import DataError, table_from_file
+
+                try:
+                    self.tables[sig] = table_from_file(self, sig)
+                except DataError as exc:
+                    raise ScenarioError(str(exc)) from None
             t, vv = v[f"{sig}.times"], v[f"{sig}.values"]
             for key, lst in ((f"{sig}.times", t), (f"{sig}.values", vv)):
                 if len(lst) > _core.MAXPTS:
@@ -567,52 +594,14 @@ class Scenario:
         return tomli_w.dumps(dict(self.raw))
 
 
-_DEFAULT_COLUMN = {"command": "u", "load": "f_ext", "reference": "x_ref"}
+def piston_areas(v: dict[str, Any]) -> tuple[float, float]:
+    """Piston areas [m^2]: (cap side A_p, rod side A_r = A_p - rod).
 
-
-def _check_table(sig: str, t: np.ndarray, v: np.ndarray, where: str) -> None:
-    if t.ndim != 1 or t.shape != v.shape or t.size < 1:
-        raise ScenarioError(f"{where}: {sig} table of {t.size} times and {v.size} values: "
-                            "needs the same number, at least one")
-    for name, a in (("times", t), ("values", v)):
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise ScenarioError(f"{where}: {sig} {name}[{bad[0]}] = {a[bad[0]]}: must be finite")
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        raise ScenarioError(f"{where}: {sig} times[{bad[0] + 1}] = {t[bad[0] + 1]:g} s: must be "
-                            f"above times[{bad[0]}] = {t[bad[0]]:g} s (strictly increasing)")
-
-
-def _file_table(sc: Scenario, sig: str) -> tuple[np.ndarray, np.ndarray]:
-    """``sig.file`` / ``sig.column`` -> (times from 0, SI values)."""
-    from .datafile import DataError, read_data
-
-    v = sc.values
-    key = f"{sig}.file"
-    if v[f"{sig}.kind"] != "table":
-        raise ScenarioError(f"{key} = {v[key]!r} needs {sig}.kind = \"table\" (it is "
-                            f"{v[f'{sig}.kind']!r})")
-    if v[f"{sig}.times"] or v[f"{sig}.values"]:
-        raise ScenarioError(f"{key} = {v[key]!r}: give the table as a file or as {sig}.times/"
-                            f"{sig}.values, not both")
-    path = Path(v[key])
-    if not path.is_absolute() and sc.source.endswith(".toml"):
-        path = Path(sc.source).parent / path
-    col = v[f"{sig}.column"] or _DEFAULT_COLUMN[sig]
-    try:
-        data = read_data(path, circuit=sc.circuit)
-    except DataError as exc:
-        raise ScenarioError(f"{key}: {exc}") from None
-    if col not in data.signals:
-        raise ScenarioError(f"{key} = {v[key]!r}: no column {col!r} ({sig}.column; it has "
-                            f"{', '.join(data.signals)})")
-    t, vals = np.ascontiguousarray(data.t), np.ascontiguousarray(data.signals[col])
-    _check_table(sig, t, vals, key)
-    return t, vals
-
-
-def _areas(v: dict[str, Any]) -> tuple[float, float]:
+    Parameters
+    ----------
+    v : dict
+        Scenario values (SI): ``plant.cylinder.piston_diameter``, ``rod_diameter``.
+    """
     ap = 0.25 * math.pi * v["plant.cylinder.piston_diameter"] ** 2
     return ap, ap - 0.25 * math.pi * v["plant.cylinder.rod_diameter"] ** 2
 
@@ -631,13 +620,20 @@ def relief_hold(v: dict[str, Any], full_open: bool = False) -> tuple[float, floa
     full_open : bool
         Use the fully open pressure p_set + p_tr instead of the setting.
     """
-    ap, ar = _areas(v)
+    ap, ar = piston_areas(v)
     pr = v["plant.relief.pressure"] + (v["plant.relief.transition_pressure"] if full_open else 0.0)
     pt = v["plant.tank.pressure"]
     return ap * pr - ar * pt, ar * pr - ap * pt
 
 
-def _load_at_start(v: dict[str, Any]) -> float:
+def load_at_start(v: dict[str, Any]) -> float:
+    """The external load f_ext(0) [N] of a scenario's load signal.
+
+    Parameters
+    ----------
+    v : dict
+        Scenario values (SI): the ``load.*`` keys.
+    """
     kind, off, t, vals = (v[f"load.{k}"] for k in ("kind", "offset", "times", "values"))
     if kind == "steps":
         return next((b for a, b in reversed(list(zip(t, vals))) if a <= 0.0), off)
@@ -666,8 +662,8 @@ def _check_start(v: dict[str, Any]) -> None:
     full = (f"the relief valve's full opening, plant.relief.pressure + "
             f"plant.relief.transition_pressure = {p_full:g} Pa")
     if v["plant.initial.equilibrium"] > 0.5:
-        f = _load_at_start(v) + v["plant.cylinder.viscous_damping"] * v["plant.initial.velocity"]
-        ap, ar = _areas(v)
+        f = load_at_start(v) + v["plant.cylinder.viscous_damping"] * v["plant.initial.velocity"]
+        ap, ar = piston_areas(v)
         pt = v["plant.tank.pressure"]
         p1 = (f + ar * pt) / ap
         side, p = ("p1 (cap side)", p1) if p1 >= pt else ("p2 (rod side)", (ap * pt - f) / ar)
@@ -713,7 +709,7 @@ def start_warnings(sc: Scenario) -> list[str]:
     if not all(k in v for k in _RELIEF_KEYS):
         return []
     kind, off, t, vals = (v[f"load.{k}"] for k in ("kind", "offset", "times", "values"))
-    cand = [(0.0, _load_at_start(v))]
+    cand = [(0.0, load_at_start(v))]
     if kind in ("steps", "table"):
         cand += [(a, b) for a, b in zip(t, vals) if a <= v["sim.duration"]]
     elif kind == "sine" and v["load.frequency"] > 0 and v["load.amplitude"] != 0:
@@ -864,7 +860,7 @@ def reference_markdown() -> str:
            '`"90 deg"`, not `"90 deg**2"`): pint alone would silently lose factors of 2 pi.',
            "numpy scalars and 1-d arrays are accepted as values; one key given twice, in any",
            "two spellings (`\"plant.load.mass\"` and `load.mass` under `[plant]`), is refused.",
-           "Generated from `ehalab.scenario.schema()`: do not edit by",
+           "Generated from `ehalab.model.scenario.schema()`: do not edit by",
            "hand, run `ehalab keys --markdown > docs/scenario-reference.md`.", "",
            "Cross-checks beyond the ranges: `plant.cylinder.rod_diameter` < piston diameter;",
            "`plant.initial.position` within the stroke; vapour pressure below tank pressure;",

@@ -32,7 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Data", "DataError", "read_data", "parse_map", "REPLAY_SIGNALS"]
+__all__ = ["Data", "DataError", "read_data", "parse_map", "REPLAY_SIGNALS", "check_table",
+           "table_from_file", "initial_state", "replay_scenario"]
 
 #: signals a replay takes from the file (the plant's inputs); every other signal is a measurement
 REPLAY_SIGNALS = ("u", "f_ext")
@@ -128,7 +129,7 @@ def _frame(p: Path):
                 if col.get("name") and col.get("schema:unitText") is not None:
                     units[col["name"]] = col["schema:unitText"]
     elif ext == ".parquet":
-        from ._optional import require
+        from .._optional import require
 
         require("pyarrow", "io")
         import pyarrow.parquet as pq
@@ -345,3 +346,81 @@ def replay_scenario(scenario, data: Data, initial: bool = True):
     if "f_ext" in data.signals:
         sc = sc.with_table("load", data.t, data.signals["f_ext"])
     return sc
+
+
+_DEFAULT_COLUMN = {"command": "u", "load": "f_ext", "reference": "x_ref"}
+
+
+def check_table(sig: str, t: np.ndarray, v: np.ndarray, where: str) -> None:
+    """Refuse a table that is not as many increasing finite times as finite values.
+
+    Parameters
+    ----------
+    sig : str
+        The signal (``command``, ``load``, ``reference``), for messages.
+    t, v : ndarray
+        Times [s] and values.
+    where : str
+        Where it came from, for messages.
+
+    Raises
+    ------
+    DataError
+        Naming the entry at fault.
+    """
+    if t.ndim != 1 or t.shape != v.shape or t.size < 1:
+        raise DataError(f"{where}: {sig} table of {t.size} times and {v.size} values: "
+                        "needs the same number, at least one")
+    for name, a in (("times", t), ("values", v)):
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise DataError(f"{where}: {sig} {name}[{bad[0]}] = {a[bad[0]]}: must be finite")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        raise DataError(f"{where}: {sig} times[{bad[0] + 1}] = {t[bad[0] + 1]:g} s: must be "
+                        f"above times[{bad[0]}] = {t[bad[0]]:g} s (strictly increasing)")
+
+
+def table_from_file(sc, sig: str) -> tuple[np.ndarray, np.ndarray]:
+    """The table a scenario's ``sig.file`` / ``sig.column`` keys name.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (its values; a relative path is relative to its file).
+    sig : str
+        ``command``, ``load`` or ``reference``.
+
+    Returns
+    -------
+    tuple of ndarray
+        (times from 0 [s], values in the signal's SI unit).
+
+    Raises
+    ------
+    DataError
+        A kind other than ``table``, times/values given as well, an unreadable file or
+        a missing column.
+    """
+    v = sc.values
+    key = f"{sig}.file"
+    if v[f"{sig}.kind"] != "table":
+        raise DataError(f"{key} = {v[key]!r} needs {sig}.kind = \"table\" (it is "
+                        f"{v[f'{sig}.kind']!r})")
+    if v[f"{sig}.times"] or v[f"{sig}.values"]:
+        raise DataError(f"{key} = {v[key]!r}: give the table as a file or as {sig}.times/"
+                        f"{sig}.values, not both")
+    path = Path(v[key])
+    if not path.is_absolute() and sc.source.endswith(".toml"):
+        path = Path(sc.source).parent / path
+    col = v[f"{sig}.column"] or _DEFAULT_COLUMN[sig]
+    try:
+        data = read_data(path, circuit=sc.circuit)
+    except DataError as exc:
+        raise DataError(f"{key}: {exc}") from None
+    if col not in data.signals:
+        raise DataError(f"{key} = {v[key]!r}: no column {col!r} ({sig}.column; it has "
+                        f"{', '.join(data.signals)})")
+    t, vals = np.ascontiguousarray(data.t), np.ascontiguousarray(data.signals[col])
+    check_table(sig, t, vals, key)
+    return t, vals
