@@ -333,13 +333,14 @@ class Scenario:
         Where it came from (bundled name or file path).
     raw : dict
         The user-given keys before defaults were filled in.
+    tables : dict
+        Signal prefix -> (times, values) of tables of any length (from ``*.file`` or
+        :meth:`with_table`), SI; the C core points at these arrays.
     """
 
     values: dict[str, Any]
     source: str = ""
     raw: dict[str, Any] = field(default_factory=dict)
-    #: signal prefix -> (times, values) of a table of any length (from ``*.file`` or
-    #: :meth:`with_table`), in SI; held by the scenario while the C core points at it
     tables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, repr=False,
                                                              compare=False)
 
