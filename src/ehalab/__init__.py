@@ -8,6 +8,7 @@ The one obvious call is :func:`simulate`::
     df = res.to_dataframe()
 """
 
+from .analysis.fit import FitResult, fit
 from .analysis.linearize import linearize, operating_point
 from .model.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
 from .sim.control import Controller, Measurement
@@ -18,4 +19,4 @@ __version__ = "0.1.0"
 
 __all__ = ["simulate", "load_scenario", "list_scenarios", "Scenario", "ScenarioError",
            "Result", "SimulationError", "SimulationInterrupted", "Controller", "Measurement",
-           "linearize", "operating_point", "__version__"]
+           "linearize", "operating_point", "fit", "FitResult", "__version__"]

@@ -48,6 +48,16 @@ class FitResult:
     n_user : int
         The first ``n_user`` names are the listed parameters; the rest are the
         experiments' initial states (``plant.initial.*@i``, nuisance parameters).
+    message : str
+        The residual standard deviation in noise units (1 = the noise level).
+    experiments, validations : list of Experiment
+        The fitted and the held-out experiments (data, replay scenario, weights).
+    params : list of Param
+        The listed parameters.
+    base : Scenario
+        The scenario fitted (:meth:`scenario` puts the values in).
+    series : dict
+        ``fit`` and ``validation``: the simulated rows of each experiment at the values.
     """
 
     names: list[str]
@@ -76,7 +86,13 @@ class FitResult:
     series: dict[str, list[np.ndarray]] = field(default_factory=dict, repr=False)
 
     def value(self, name: str) -> float:
-        """Estimate of one fitted quantity (a key or ``KEY@i``)."""
+        """Estimate of one fitted quantity.
+
+        Parameters
+        ----------
+        name : str
+            A key or ``KEY@i``.
+        """
         return float(self.values[self.names.index(name)])
 
     def to_json(self) -> dict[str, Any]:
