@@ -307,3 +307,18 @@ def test_fit_to_an_independent_scipy_model_predicts_held_out_data():
         assert res.value(k) == pytest.approx(v, rel=0.05), k
     for s in ("x", "p1"):  # and it predicts the run it has not seen to the noise level
         assert res.validation[s] < 1.5 * NOISE[s], (s, res.validation[s])
+
+
+def test_ctrl_c_keeps_the_best_point_so_far(two_runs):
+    seen = []
+
+    def progress(n, cost):
+        seen.append(cost)
+        if n >= 40:
+            raise KeyboardInterrupt
+
+    res = fit(SC, [two_runs[0]], PARAMS, weights=SD, overrides=OVER, progress=progress)
+    assert res.interrupted and "interrupted" in res.summary()
+    assert res.evaluations >= 40 and res.cost < res.cost_start
+    for i, p in enumerate(res.params):  # a point inside the bounds, with its statistics
+        assert p.lo <= res.values[i] <= p.hi and np.isfinite(res.stderr[i])

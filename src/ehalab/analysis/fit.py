@@ -165,5 +165,6 @@ def _search(prob: Problem, starts: int, max_nfev: int, grow: bool = True):
     except KeyboardInterrupt:
         for e in prob.exps:
             e.horizon = None
+        prob.progress = None  # the statistics at the kept point run without the callback
         return (z0 if prob.best[1] is None else prob.best[1]), cost0, True
     return best[1], cost0, False
