@@ -322,3 +322,13 @@ def test_ctrl_c_keeps_the_best_point_so_far(two_runs):
     assert res.evaluations >= 40 and res.cost < res.cost_start
     for i, p in enumerate(res.params):  # a point inside the bounds, with its statistics
         assert p.lo <= res.values[i] <= p.hi and np.isfinite(res.stderr[i])
+
+
+def test_global_stage_finds_the_same_optimum_from_sobol_starts():
+    d, _ = experiment(7, 1.0, ts=2e-3)
+    params = ["plant.fluid.bulk_modulus=0.3GPa:3GPa:log", "plant.pump.volumetric_efficiency=0.7:1"]
+    one = fit(SC, [d], params, weights=SD, overrides={**OVER, **KNOWN})
+    many = fit(SC, [d], params, weights=SD, overrides={**OVER, **KNOWN}, starts=3)
+    assert many.cost <= one.cost * (1 + 1e-6)
+    assert np.allclose(many.values[:2], one.values[:2], rtol=1e-4)
+    assert many.evaluations > 2 * one.evaluations  # three searches were run
