@@ -332,3 +332,21 @@ def test_global_stage_finds_the_same_optimum_from_sobol_starts():
     assert many.cost <= one.cost * (1 + 1e-6)
     assert np.allclose(many.values[:2], one.values[:2], rtol=1e-4)
     assert many.evaluations > 2 * one.evaluations  # three searches were run
+
+
+def test_nan_samples_and_a_time_offset_are_handled(tmp_path, two_runs):
+    d = two_runs[0]
+    rng = np.random.default_rng(3)
+    sig = {k: v.copy() for k, v in d.signals.items()}
+    for s in ("x", "p1"):  # a logger that lost a fifth of the samples of two channels
+        sig[s][rng.random(d.t.size) < 0.2] = np.nan
+    sig["x"][0] = np.nan  # the first one too: the initial position from the next finite one
+    import pandas as pd
+
+    pd.DataFrame({"t": d.t + 12.3, **sig}).to_csv(tmp_path / "holes.csv", index=False)
+    res = fit(SC, [tmp_path / "holes.csv"], ["plant.pump.volumetric_efficiency=0.7:1"],
+              weights=SD, overrides={**OVER, **KNOWN, "plant.fluid.bulk_modulus": 1.2e9})
+    n = sum(e.n_residuals for e in res.experiments)
+    assert n == np.isfinite(sig["x"]).sum() + np.isfinite(sig["p1"]).sum() + d.t.size
+    lo, hi = res.ci95[0]
+    assert lo <= 0.9 <= hi

@@ -267,7 +267,8 @@ def _check_times(t: np.ndarray, p: Path, col: str) -> None:
 
 
 def initial_state(data: Data, scenario) -> dict[str, float]:
-    """Scenario overrides for the state at the first sample of ``data``: the
+    """Scenario overrides for the state at the first sample of ``data`` (the first
+    finite one within the first 1 % of the record, for a channel that lost it): the
     position (clipped to the stroke), the velocity where measured, and both
     chamber pressures where both are measured (then ``plant.initial.equilibrium
     = 0``; otherwise the pressures stay the scenario's, by default the static
@@ -288,9 +289,12 @@ def initial_state(data: Data, scenario) -> dict[str, float]:
     v = scenario.values
     out: dict[str, float] = {}
 
-    def first(sig: str) -> float | None:
+    def first(sig: str) -> float | None:  # the first finite sample within 1 % of the record
         a = data.signals.get(sig)
-        return float(a[0]) if a is not None and np.isfinite(a[0]) else None
+        if a is None:
+            return None
+        ok = np.flatnonzero(np.isfinite(a) & (data.t <= 0.01 * data.t[-1]))
+        return float(a[ok[0]]) if ok.size else None
 
     x0 = first("x")
     if x0 is not None and "plant.initial.position" in v:
