@@ -12,7 +12,7 @@ import numpy as np
 
 __all__ = ["statistics", "identifiability", "CORRELATED", "RANK_TOL"]
 
-#: |correlation| above which two estimates are reported as not told apart
+#: absolute correlation above which two estimates are reported as not told apart
 CORRELATED = 0.99
 #: singular values below this fraction of the largest count as rank lost
 RANK_TOL = 1e-4

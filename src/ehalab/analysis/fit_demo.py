@@ -37,7 +37,7 @@ def command(t: np.ndarray, seed: int = 0, peak: float = 5.0) -> np.ndarray:
     seed : int
         Seed of the phases.
     peak : float
-        Largest |u| [rad/s].
+        Largest absolute value of the command [rad/s].
     """
     rng = np.random.default_rng(seed)
     f = np.array([0.4, 0.9, 1.7, 3.1, 6.0])
