@@ -2,16 +2,16 @@
 (docs/identification.md).
 
 Each data file is an experiment: its recorded command (and force) drives the
-plant open loop from the state at its first sample, and the weighted residuals
-(simulated - measured) / sigma of the compared signals (x, p1, p2 by default;
-sigma the sensor noise, given or estimated from the data) are minimised over
-the listed parameters by scipy's ``least_squares`` (trust-region reflective,
-bounds). The parameters are searched in coordinates scaled to [0, 1] over their
-bounds (log-spaced with ``:log``); the Jacobian is by forward differences of
-1e-3 of that range, all runs of one Jacobian in parallel batch calls of the C
-core, every simulation at a relative tolerance of 1e-8 (so that the
-differences stand far above the solver's error: at the default 1e-6 and
-scipy's own 1.5e-8 step the Jacobian is noise and the fit stalls).
+plant open loop, and the weighted residuals (simulated - measured) / sigma of
+the compared signals (x, p1, p2 by default; sigma the sensor noise, given or
+estimated from the data) are minimised over the listed parameters and each
+experiment's initial state by scipy's ``least_squares`` (trust-region
+reflective, bounds). The parameters are searched in coordinates scaled to
+[0, 1] over their bounds (log-spaced with ``:log``); the Jacobian is by forward
+differences of 1e-3 of that range (far above the solver's error at rtol 1e-6;
+scipy's own relative step of 1.5e-8 is not), all runs of one Jacobian in
+parallel batch calls of the C core; the compared window grows from 0.25 s to
+the whole record (:func:`_horizons`).
 
 The covariance is the Gauss-Newton one, s^2 (J^T J)^-1 with the residual
 variance s^2 = 2 cost / (m - n); 95 % intervals are value +- t(0.975, m - n) x
