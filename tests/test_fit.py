@@ -350,3 +350,19 @@ def test_nan_samples_and_a_time_offset_are_handled(tmp_path, two_runs):
     assert n == np.isfinite(sig["x"]).sum() + np.isfinite(sig["p1"]).sum() + d.t.size
     lo, hi = res.ci95[0]
     assert lo <= 0.9 <= hi
+
+
+def test_profile_intervals_match_wald_on_a_quadratic_cost_and_cover_the_truth():
+    # near the truth this cost is a clean quadratic bowl (the measurement): the
+    # profile-likelihood interval is then the Wald one
+    d, _ = experiment(8, 1.0, ts=2e-3)
+    params = ["plant.fluid.bulk_modulus=0.3GPa:3GPa:log", "plant.pump.volumetric_efficiency=0.7:1"]
+    over = {**OVER, **KNOWN}
+    wald = fit(SC, [d], params, weights=SD, overrides=over)
+    prof = fit(SC, [d], params, weights=SD, overrides=over, profile=True)
+    assert prof.interval == "profile" and wald.interval == "wald"
+    for i, key in enumerate(p.split("=")[0] for p in params):
+        lo, hi = prof.ci95[i]
+        assert lo < prof.values[i] < hi and lo <= TRUTH[key] <= hi, key
+        width_w, width_p = np.diff(wald.ci95[i])[0], hi - lo
+        assert width_p == pytest.approx(width_w, rel=0.15), key

@@ -50,6 +50,9 @@ class FitResult:
         experiments' initial states (``plant.initial.*@i``, nuisance parameters).
     message : str
         The residual standard deviation in noise units (1 = the noise level).
+    interval : str
+        How the listed parameters' ``ci95`` were found: ``wald`` (value +- t stderr)
+        or ``profile`` (profile likelihood, ``fit(profile=True)``).
     experiments, validations : list of Experiment
         The fitted and the held-out experiments (data, replay scenario, weights).
     params : list of Param
@@ -79,6 +82,7 @@ class FitResult:
     interrupted: bool = False
     message: str = ""
     n_user: int = 0
+    interval: str = "wald"
     experiments: list[Experiment] = field(default_factory=list, repr=False)
     validations: list[Experiment] = field(default_factory=list, repr=False)
     params: list[Param] = field(default_factory=list, repr=False)

@@ -96,7 +96,8 @@ def _validation(prob, z, vals) -> tuple[dict[str, float], list[np.ndarray]]:
     return _rmse(vals, rows), rows
 
 
-def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base, t0: float):
+def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base, t0: float,
+               profile: bool = False):
     """The :class:`~ehalab.analysis.fit.FitResult` at the solution ``z``.
 
     Parameters
@@ -115,6 +116,8 @@ def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base,
         The scenario fitted.
     t0 : float
         ``perf_counter`` at the start.
+    profile : bool
+        Profile-likelihood intervals for the listed parameters (else Wald).
     """
     from scipy import stats
 
@@ -144,6 +147,10 @@ def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base,
             ci[i] = values[i] * math.exp(-tq * sl), values[i] * math.exp(tq * sl)
         else:
             ci[i] = values[i] - tq * se[i], values[i] + tq * se[i]
+    if profile and not interrupted:
+        from ._fitprofile import profile_intervals
+
+        ci[:prob.n_user] = profile_intervals(prob, z, cost, s2, tq, ci[:prob.n_user])
     js = jp * values
     nu = prob.n_user  # the checks concern the user's parameters, not the initial states
     rank, cond, msgs = identifiability(js[:, :nu], prob.names[:nu], corr[:nu, :nu])
@@ -157,6 +164,7 @@ def statistics(prob, z: np.ndarray, cost0: float, interrupted: bool, vals, base,
         unidentifiable=msgs, sensitivity=sens, rmse=_rmse(prob.exps, fitted),
         validation=vrmse, cost=cost, cost_start=cost0, evaluations=prob.evals,
         seconds=time.perf_counter() - t0, interrupted=interrupted,
+        interval="profile" if profile and not interrupted else "wald",
         message=f"residual sd {math.sqrt(s2):.3g} (1 = the noise level given or estimated)",
         experiments=prob.exps, validations=vals, params=prob.params, base=base,
         series={"fit": fitted, "validation": vrows}, n_user=nu)

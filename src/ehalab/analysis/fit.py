@@ -52,7 +52,8 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
         validate: list | None = None, maps: list[str] | None = None,
         overrides: list[str] | dict | None = None, starts: int = 1, rtol: float = 1e-6,
         step: float = 1e-3, max_evaluations: int = 2000, initial: bool = True,
-        progress: Callable[[int, float], None] | None = None) -> FitResult:
+        progress: Callable[[int, float], None] | None = None, profile: bool = False
+        ) -> FitResult:
     """Fit plant parameters of a scenario to measured experiments.
 
     Parameters
@@ -90,6 +91,10 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
         ``plant.initial.*@i``); otherwise they are the first sample's values.
     progress : callable, optional
         ``progress(simulations, best_cost)`` after each batch.
+    profile : bool
+        Profile-likelihood intervals for the listed parameters (each end found by
+        re-fitting the others with it held; several fits per parameter) instead of
+        the Gauss-Newton (Wald) ones.
 
     Returns
     -------
@@ -113,7 +118,7 @@ def fit(scenario: str | Path | Scenario, data: list, params: list[str | Param],
     with ThreadPoolExecutor(workers()) as pool:
         prob = Problem(plist, exps, pool, step, progress, nuisance(exps) if initial else [])
         sol, cost0, interrupted = _search(prob, starts, max_evaluations)
-        return statistics(prob, sol, cost0, interrupted, vals, base, t0)
+        return statistics(prob, sol, cost0, interrupted, vals, base, t0, profile)
 
 
 #: first window of the growing horizon [s] (doubled up to the whole record)

@@ -30,7 +30,7 @@ def _cmd_fit(a) -> int:
 
     res = fit(a.scenario, a.data, a.param, signals=a.signals.split(",") if a.signals else None,
               weights=parse_weights(a.weights), validate=a.validate, maps=a.map, overrides=a.set,
-              starts=a.starts if a.global_ else 1, progress=progress)
+              starts=a.starts if a.global_ else 1, progress=progress, profile=a.profile)
     print(file=sys.stderr)
     print(res.summary())
     if a.output:
@@ -71,6 +71,9 @@ def add_cli(sub) -> None:
     p.add_argument("--global", dest="global_", action="store_true",
                    help="add a global stage: least_squares from --starts Sobol points too")
     p.add_argument("--starts", type=int, default=8, help="starting points with --global")
+    p.add_argument("--profile", action="store_true",
+                   help="profile-likelihood intervals (several re-fits per parameter) instead "
+                        "of the Gauss-Newton ones")
     p.add_argument("-o", "--output", metavar="OUT", help="folder for fit.json, report.html, plots")
     p.add_argument("--write-scenario", metavar="FILE", help="write the fitted scenario (TOML)")
     p.set_defaults(func=_cmd_fit)

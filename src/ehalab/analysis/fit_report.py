@@ -43,7 +43,7 @@ def to_json(res) -> dict[str, Any]:
                             "messages": list(res.unidentifiable)},
         "sensitivity": [{"key": k, "rms_per_percent": v} for k, v in res.sensitivity],
         "cost": {"start": res.cost_start, "final": res.cost},
-        "interrupted": bool(res.interrupted),
+        "interrupted": bool(res.interrupted), "interval": res.interval,
     }
 
 
@@ -68,7 +68,8 @@ def fitted_overrides(res, experiment: int | None = None) -> dict[str, str]:
 
 def summary(res) -> str:
     """Estimates with standard errors and intervals, the checks, the RMSE."""
-    lines = [f"{'parameter':<40} {'value':>12} {'stderr':>11} {'95 % interval':>27}  unit"]
+    head = "95 % interval" + (" (profile)" if res.interval == "profile" else "")
+    lines = [f"{'parameter':<40} {'value':>12} {'stderr':>11} {head:>27}  unit"]
     for n, v, s, c, u in zip(res.names, res.values, res.stderr, res.ci95, res.units):
         lines.append(f"{n:<40} {v:>12.5g} {s:>11.3g} [{c[0]:>11.5g}, {c[1]:>11.5g}]  {u}")
     lines.append(f"cost {res.cost_start:.6g} -> {res.cost:.6g}; {res.message}; "
