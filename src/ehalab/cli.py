@@ -248,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     from ._optional import hint
     from .model.scenario import ScenarioError
-    from .sim.simulate import SimulationError
+    from .sim.result import SimulationError
 
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or bool(os.environ.get("EHALAB_DEBUG"))

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..model import core as _core
-from ..model.scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, load_scenario, piston_areas
+from ..model.scenario import Scenario, ScenarioError, load_scenario, piston_areas
 from ..model.units import UnitError, to_si
 
 __all__ = ["linearize", "operating_point", "OperatingPoint", "HydraulicMode", "hydraulic_mode",
@@ -278,14 +278,8 @@ def _valves(rhs: _RHS, y: np.ndarray, u: float, f: float, sc: Scenario) -> tuple
 def _run_to(sc: Scenario, controller: Any, t_at: float) -> tuple[float, np.ndarray, float]:
     """Run the closed loop (as :func:`ehalab.simulate`) to the sample nearest
     ``t_at``: its time, full state and the command computed there."""
-    from ..sim.control import (
-        checked_internals,
-        load_controller,
-        make_python_controller,
-        plant_command,
-        reset_controller,
-        step_controller,
-    )
+    from ..sim.control import step_controller
+    from ..sim.loop import Loop, controller_for
     from ..sim.plant import Plant
 
     ts, dur = sc["sim.sample_time"], sc["sim.duration"]
@@ -295,28 +289,16 @@ def _run_to(sc: Scenario, controller: Any, t_at: float) -> tuple[float, np.ndarr
     k = int(round(t_at / ts))
     if controller is None:
         controller = sc["default_controller"]
-    if isinstance(controller, str) and controller in BUILTIN_CONTROLLERS:
-        from ..sim.controllers import Builtin
-
-        ctrl: Any = Builtin(controller, sc)
-    else:
-        if isinstance(controller, str):
-            controller = load_controller(controller)
-        ctrl = make_python_controller(controller, sc)
-    label = getattr(ctrl, "name", type(ctrl).__name__)
+    ctrl, label = controller_for(controller, sc)  # a built-in one steps from Python here
     pl = Plant(sc)
-    reset_controller(ctrl, label)
+    loop = Loop(pl, ctrl, label)
+    loop.start()
     row = np.zeros(len(pl.columns))
-    u_max = sc["plant.servo.max_speed"]
-    for _ in range(k):  # the loop of ehalab.simulate for a Python controller
-        m = pl.measure()
-        u = step_controller(ctrl, label, m.t, m, dict)
-        u, internals = plant_command(u, u_max, checked_internals(ctrl, label, m.t))
-        pl.record(u, row, internals)
-        pl.advance(u)
+    for _ in range(k):  # the loop of ehalab.simulate, without keeping the rows
+        pl.advance(loop.sample(row))
     m = pl.measure()
-    u = step_controller(ctrl, label, m.t, m, dict)
-    return pl.time(), pl.state(), plant_command(u, u_max, None)[0]
+    u = step_controller(ctrl, label, m.t, m, pl.state_dict)
+    return pl.time(), pl.state(), pl.command(u, None)[0]
 
 
 def operating_point(scenario: str | Scenario | dict, at: Any = None, *, controller: Any = None,

@@ -13,19 +13,12 @@ from typing import Any
 import numpy as np
 
 from ..model import core as _core
-from ..model.scenario import BUILTIN_CONTROLLERS, SOLVERS, Scenario, load_scenario
-from .control import (
-    Measurement,
-    checked_internals,
-    load_controller,
-    make_python_controller,
-    reset_controller,
-    step_controller,
-)
-from .controllers import Builtin
-from .result import Result, SimulationError, interrupted
+from ..model.scenario import SOLVERS, Scenario, load_scenario
+from .control import Measurement
+from .loop import Loop, controller_for
+from .result import SimulationError
 
-__all__ = ["simulate_fmu_plant", "FMUPlant", "PLANT_SIGNALS"]
+__all__ = ["simulate_fmu_plant", "FMUPlant", "FMULoopPlant", "PLANT_SIGNALS"]
 
 #: ehalab signals an imported plant FMU can provide (outputs) or take (inputs): the
 #: measured signals and the paper circuit's flows
@@ -34,6 +27,7 @@ PLANT_SIGNALS = {"inputs": ["u", "f_ext"],
                              "q_relief1", "q_relief2", "q_leak", "v1", "v2", "vol_pump",
                              "vol_pump_abs", "vol_pocv1", "vol_pocv2", "vol_relief1",
                              "vol_relief2", "vol_leak", "energy_pump", "vol_ref1", "vol_ref2"]}
+
 
 def _parse_map_entry(value) -> tuple[str, float]:
     """``"name"``, ``"name*factor"`` or ``(name, factor)``: SI value = factor * FMU value."""
@@ -327,82 +321,145 @@ def simulate_fmu_plant(scenario: Any, controller: Any, plant_path: str | Path,
         controller, ``p1``, ``p2``, ``omega`` given as 0).
     """
     sc = load_scenario(scenario)
-    v = sc.values
-    ts = float(v["sim.sample_time"])
-    n = int(round(v["sim.duration"] / ts)) + 1
-    if isinstance(controller, str) and controller in BUILTIN_CONTROLLERS:
-        ctrl: Any = Builtin(controller, sc)
-        label = controller
-    else:
-        if isinstance(controller, str):
-            controller = load_controller(controller)
-        ctrl = make_python_controller(controller, sc)
-        label = getattr(ctrl, "name", type(ctrl).__name__)
-    ref, load, cmd = (sc.signal(p) for p in ("reference", "load", "command"))
-    r = np.zeros(4)
-    sensor = _SensorModel(sc)
-    cols = {name: np.full(n, np.nan) for name in sc.circuit.columns}
-    plant = FMUPlant(plant_path, mapping, sc)
-    done = 0
-    prev_x = prev_v = None
-    t = 0.0
+    ctrl, label = controller_for(controller, sc)
+    plant = FMULoopPlant(FMUPlant(plant_path, mapping, sc), sc)
     try:
-        reset_controller(ctrl, label)
-        try:
-            plant.setup(0.0, (n - 1) * ts, 0.0, _core_value(load, 0.0))
-        except Exception as exc:
-            raise SimulationError(f"plant FMU {plant.path.name}: initialisation failed: "
-                                  f"{_fmu_reason(exc, plant)}", 0.0) from None
-        for j in range(n):
-            t = j * ts
-            fe = _core_value(load, t)
-            plant.set_inputs(None, fe)
-            y = plant.outputs()
-            _core.lib.eha_signal_eval(C.byref(ref), t, _core.dptr(r))
-            x = y["x"]
-            vel = y.get("v")
-            if vel is None:
-                vel = 0.0 if prev_x is None else (x - prev_x) / ts
-            acc = y.get("a")
-            if acc is None:
-                acc = 0.0 if prev_v is None else (vel - prev_v) / ts
-            prev_x, prev_v = x, vel
-            xm = sensor(x)
-            m = Measurement(t, xm, vel, acc, y.get("p1", 0.0), y.get("p2", 0.0),
-                            y.get("omega", 0.0), float(r[0]), float(r[1]), float(r[2]),
-                            float(r[3]), _core_value(cmd, t))
-            u = step_controller(ctrl, label, t, m, lambda y=y: dict(y))
-            internals = checked_internals(ctrl, label, t) or {}
-            plant.set_inputs(u, None)
-            yr = plant.outputs()  # flows and omega with the command just decided
-            cols["t"][j] = t
-            for k, name in enumerate(("x_ref", "dx_ref", "ddx_ref", "dddx_ref")):
-                cols[name][j] = r[k]
-            for name, val in yr.items():
-                cols[name][j] = val
-            cols["u"][j] = u
-            cols["f_ext"][j] = fe
-            cols["x_meas"][j] = xm
-            cols["u_raw"][j] = internals.get("u_raw", u)
-            for name in ("s", "u_eq", "u_hit", "r_hat", "f_hat", "saturated"):
-                cols[name][j] = internals.get(name, 0.0)
-            done = j + 1
-            if j + 1 < n:
-                try:
-                    # h = t_{k+1} - t_k is exact (Sterbenz), so the FMU lands on
-                    # t_{k+1} = (k + 1) ts bit for bit, as the built-in loop does
-                    plant.step(t, (j + 1) * ts - t)
-                except Exception as exc:
-                    raise SimulationError(f"plant FMU {plant.path.name}: step from t = {t:.6g} s "
-                                          f"failed: {_fmu_reason(exc, plant)}", t) from None
-    except SimulationError as exc:
-        exc.partial = Result({k: c[:done].copy() for k, c in cols.items()}, sc, label, {})
-        raise
-    except KeyboardInterrupt:
-        interrupted(Result({k: c[:done].copy() for k, c in cols.items()}, sc, label, {}))
+        return Loop(plant, ctrl, label).run(plant.n, plant.rows(), sc)
     finally:
-        plant.close()
-    return Result(cols, sc, label, {})
+        plant.fmu.close()
+
+
+class FMULoopPlant:
+    """A plant FMU as a :class:`~ehalab.sim.loop.LoopPlant`: sampled every
+    ``sim.sample_time`` with the scenario's reference, load, command and position
+    sensor, the result columns of the scenario's circuit (NaN where the FMU gives none).
+
+    At sample t_k = k ts the load f_ext(t_k) is set and the outputs are read into the
+    measurement (``v`` and ``a`` by backward differences where the FMU has none, ``p1``,
+    ``p2``, ``omega`` then 0); the command u_k is set before the row is read, so flows and
+    omega follow it; then the FMU does one step to t_{k+1}.
+
+    Parameters
+    ----------
+    fmu : FMUPlant
+        The opened FMU.
+    sc : Scenario
+        The scenario (signals, sensor, ``sim.sample_time`` and ``sim.duration``).
+    """
+
+    def __init__(self, fmu: FMUPlant, sc: Scenario):
+        v = sc.values
+        self.fmu = fmu
+        self.ts = float(v["sim.sample_time"])
+        self.n = int(round(v["sim.duration"] / self.ts)) + 1
+        self.columns = list(sc.circuit.columns)
+        self._ix = {name: i for i, name in enumerate(self.columns)}
+        self._ref, self._load, self._cmd = (sc.signal(p) for p in ("reference", "load", "command"))
+        self._r = np.zeros(4)
+        self._sensor = _SensorModel(sc)
+        self._j = 0
+        self._prev_x = self._prev_v = None
+        self._y: dict[str, float] = {}
+        self._fe = self._xm = 0.0
+
+    def rows(self) -> np.ndarray:
+        """The result rows to fill (``n`` x ``len(columns)``, NaN)."""
+        return np.full((self.n, len(self.columns)), np.nan)
+
+    def start(self) -> None:
+        """Parameters, initialisation with u = 0 and f_ext(0)."""
+        try:
+            self.fmu.setup(0.0, (self.n - 1) * self.ts, 0.0, _core_value(self._load, 0.0))
+        except Exception as exc:
+            raise SimulationError(f"plant FMU {self.fmu.path.name}: initialisation failed: "
+                                  f"{_fmu_reason(exc, self.fmu)}", 0.0) from None
+
+    def measure(self) -> Measurement:
+        """Set f_ext(t_k), read the outputs, sample the sensor and the reference."""
+        t = self._j * self.ts
+        self._fe = fe = _core_value(self._load, t)
+        self.fmu.set_inputs(None, fe)
+        self._y = y = self.fmu.outputs()
+        r = self._r
+        _core.lib.eha_signal_eval(C.byref(self._ref), t, _core.dptr(r))
+        x = y["x"]
+        vel = y.get("v")
+        if vel is None:
+            vel = 0.0 if self._prev_x is None else (x - self._prev_x) / self.ts
+        acc = y.get("a")
+        if acc is None:
+            acc = 0.0 if self._prev_v is None else (vel - self._prev_v) / self.ts
+        self._prev_x, self._prev_v = x, vel
+        self._xm = xm = self._sensor(x)
+        return Measurement(t, xm, vel, acc, y.get("p1", 0.0), y.get("p2", 0.0),
+                           y.get("omega", 0.0), float(r[0]), float(r[1]), float(r[2]),
+                           float(r[3]), _core_value(self._cmd, t))
+
+    def command(self, u: float, internals: dict | None) -> tuple[float, dict]:
+        """``u`` as it is: the FMU applies its own limit.
+
+        Parameters
+        ----------
+        u : float
+            The controller's command.
+        internals : dict or None
+            Its checked internals.
+        """
+        return u, internals or {}
+
+    def record(self, u: float, row: np.ndarray, internals: dict | None) -> None:
+        """Set ``u``, read the outputs again and fill the row.
+
+        Parameters
+        ----------
+        u : float
+            The command.
+        row : ndarray
+            The result row (NaN where nothing is known).
+        internals : dict or None
+            The controller's internals.
+        """
+        internals = internals or {}
+        ix = self._ix
+        self.fmu.set_inputs(u, None)
+        yr = self.fmu.outputs()  # flows and omega with the command just decided
+        row[ix["t"]] = self._j * self.ts
+        for k, name in enumerate(("x_ref", "dx_ref", "ddx_ref", "dddx_ref")):
+            row[ix[name]] = self._r[k]
+        for name, val in yr.items():
+            row[ix[name]] = val
+        row[ix["u"]] = u
+        row[ix["f_ext"]] = self._fe
+        row[ix["x_meas"]] = self._xm
+        row[ix["u_raw"]] = internals.get("u_raw", u)
+        for name in ("s", "u_eq", "u_hit", "r_hat", "f_hat", "saturated"):
+            row[ix[name]] = internals.get(name, 0.0)
+
+    def advance(self, u: float) -> None:
+        """One communication step to the next sample (``u`` is already set).
+
+        Parameters
+        ----------
+        u : float
+            The command held.
+        """
+        t, j = self._j * self.ts, self._j
+        try:
+            # h = t_{k+1} - t_k is exact (Sterbenz), so the FMU lands on
+            # t_{k+1} = (k + 1) ts bit for bit, as the built-in loop does
+            self.fmu.step(t, (j + 1) * self.ts - t)
+        except Exception as exc:
+            raise SimulationError(f"plant FMU {self.fmu.path.name}: step from t = {t:.6g} s "
+                                  f"failed: {_fmu_reason(exc, self.fmu)}", t) from None
+        self._j = j + 1
+
+    def state_dict(self) -> dict[str, float]:
+        """The outputs read at the current sample."""
+        return dict(self._y)
+
+    def stats(self) -> dict[str, int]:
+        """None kept (the FMU's solver is its own)."""
+        return {}
 
 
 def _core_value(sig, t: float) -> float:

@@ -4,6 +4,7 @@ advanced one control period at a time."""
 from __future__ import annotations
 
 import ctypes as C
+import math
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from ..model.scenario import (
     SOLVERS,
     Scenario,
 )
-from .control import Measurement
+from .control import Measurement, plant_command
 from .result import Result, SimulationError, state_text
 
 __all__ = ["Plant", "failure_message"]
@@ -93,6 +94,8 @@ class Plant:
         _core.lib.eha_sim_set_sensor(self._sim, v["sensor.position_noise"],
                                      v["sensor.position_quantum"], int(v["sensor.seed"]))
         self.n_samples = int(round(v["sim.duration"] / self.ts)) + 1
+        # the pump-speed limit; a circuit without a servo limits its command itself
+        self.u_max = v.get("plant.servo.max_speed", math.inf)
         self._meas = _core.Meas()
 
     @property
@@ -115,7 +118,7 @@ class Plant:
         m = self._meas
         rc = _core.lib.eha_sim_measure(self._sim, C.byref(m))
         if rc:
-            self._raise(rc)
+            self.raise_failure(rc)
         return Measurement(m.t, m.x, m.v, m.a, m.p1, m.p2, m.omega, m.r[0], m.r[1], m.r[2],
                            m.r[3], m.cmd)
 
@@ -139,7 +142,7 @@ class Plant:
             out = C.byref(o)
         rc = _core.lib.eha_sim_record(self._sim, float(u), out, _core.dptr(row))
         if rc:
-            self._raise(rc)
+            self.raise_failure(rc)
 
     def advance(self, u: float) -> None:
         """Hold ``u`` and integrate to the next sample.
@@ -151,7 +154,7 @@ class Plant:
         """
         rc = _core.lib.eha_sim_apply(self._sim, float(u))
         if rc:
-            self._raise(rc)
+            self.raise_failure(rc)
 
     def stats(self) -> dict[str, int]:
         """Solver statistics so far."""
@@ -166,7 +169,37 @@ class Plant:
         rc = _core.lib.eha_sim_failure(self._sim, C.byref(t), _core.dptr(y), self.model.n_dyn)
         return rc, t.value, y
 
-    def _raise(self, rc: int, partial: Result | None = None) -> None:
+    def start(self) -> None:
+        """Nothing to do: :meth:`__init__` left the plant at its first sample."""
+
+    def command(self, u: float, internals: dict | None) -> tuple[float, dict]:
+        """The servo's speed limit on a Python controller's ``u``
+        (:func:`~ehalab.sim.control.plant_command`).
+
+        Parameters
+        ----------
+        u : float
+            The controller's command [rad/s].
+        internals : dict or None
+            Its checked internals.
+        """
+        return plant_command(u, self.u_max, internals)
+
+    def state_dict(self) -> dict[str, float]:
+        """The dynamic state now, by name (SI)."""
+        return dict(zip(self.state_names, self.state()[: self.model.n_dyn]))
+
+    def raise_failure(self, rc: int, partial: Result | None = None) -> None:
+        """Raise the :class:`~ehalab.SimulationError` of status ``rc``: the time and state
+        of the failure (the core's record of it, else now).
+
+        Parameters
+        ----------
+        rc : int
+            The core's status code.
+        partial : Result, optional
+            The rows computed before.
+        """
         frc, t, y = self.failure()
         if not frc:
             t, y = self.time(), self.state()[: self.model.n_dyn]

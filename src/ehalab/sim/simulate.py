@@ -5,7 +5,6 @@ advanced one control period at a time, as an FMI co-simulation master does)."""
 from __future__ import annotations
 
 import ctypes as C
-import math
 import threading
 import time
 import warnings
@@ -22,30 +21,14 @@ from ..model.scenario import (
     load_scenario,
     start_warnings,
 )
-from .control import (
-    checked_internals,
-    load_controller,
-    make_python_controller,
-    plant_command,
-    reset_controller,
-    step_controller,
-)
+from .loop import Loop, columns_of, controller_for
 from .plant import Plant
-from .result import (
-    CSV_COLUMNS,
-    Result,
-    SimulationError,
-    interrupted,
-)
+from .result import CSV_COLUMNS, Result, interrupted
 
 __all__ = ["simulate", "MAX_SAMPLES"]
 
 #: most control samples in one run (each row holds every output column in float64)
 MAX_SAMPLES = 2_000_000
-
-
-def _state_dict(pl: Plant) -> dict[str, float]:
-    return dict(zip(pl.state_names, pl.state()[: pl.model.n_dyn]))
 
 
 def _warn_stiff(sc: Scenario, stats: dict[str, int]) -> None:
@@ -54,10 +37,6 @@ def _warn_stiff(sc: Scenario, stats: dict[str, int]) -> None:
             f"the explicit dopri5 solver was stability-limited in {stats['stiff_hits']} of "
             f"{stats['steps']} steps: the model is stiff here (open valves); "
             "sim.solver = extrapolation is faster", RuntimeWarning, stacklevel=3)
-
-
-def _columns(out: np.ndarray, n: int, names: list[str]) -> dict[str, np.ndarray]:
-    return {name: out[:n, i].copy() for i, name in enumerate(names)}
 
 
 def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
@@ -118,34 +97,13 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
 
         ctrl = Builtin(controller, sc)  # validates the gains (key, value, limit)
         rc, done = _run_chunked(pl, ctrl, n, out)
-        res = Result(_columns(out, done, pl.columns), sc, controller, pl.stats())
+        res = Result(columns_of(out, done, pl.columns), sc, controller, pl.stats())
         if rc:
-            pl._raise(rc, res)
+            pl.raise_failure(rc, res)
         _warn_stiff(sc, res.stats)
         return res
-    if isinstance(controller, str):
-        controller = load_controller(controller)
-    obj = make_python_controller(controller, sc)
-    label = getattr(obj, "name", type(obj).__name__)
-    # the pump-speed limit; a circuit without a servo limits its command itself
-    u_max = sc.values.get("plant.servo.max_speed", math.inf)
-    done = 0
-    try:
-        reset_controller(obj, label)
-        for j in range(n):
-            m = pl.measure()
-            u = step_controller(obj, label, m.t, m, lambda: _state_dict(pl))
-            u, internals = plant_command(u, u_max, checked_internals(obj, label, m.t))
-            pl.record(u, out[j], internals)
-            done = j + 1
-            if j + 1 < n:
-                pl.advance(u)
-    except SimulationError as exc:
-        exc.partial = Result(_columns(out, done, pl.columns), sc, label, pl.stats())
-        raise
-    except KeyboardInterrupt:
-        interrupted(Result(_columns(out, done, pl.columns), sc, label, pl.stats()))
-    res = Result(_columns(out, n, pl.columns), sc, label, pl.stats())
+    ctrl, label = controller_for(controller, sc)
+    res = Loop(pl, ctrl, label).run(n, out, sc)
     _warn_stiff(sc, res.stats)
     return res
 
@@ -199,7 +157,7 @@ def _run_chunked(pl: Plant, ctrl, n: int, out: np.ndarray) -> tuple[int, int]:
         except BaseException as exc:
             st["stop"] = True
             if isinstance(exc, KeyboardInterrupt):
-                interrupted(Result(_columns(out, st["j"], pl.columns), pl.scenario, ctrl.name,
+                interrupted(Result(columns_of(out, st["j"], pl.columns), pl.scenario, ctrl.name,
                                    pl.stats()))
             raise
     if st["exc"] is not None:  # pragma: no cover

@@ -372,7 +372,8 @@ def _clean(m: dict[str, Any]) -> dict[str, float | None]:
 def run_one(sc: Scenario, controller: str):
     """``ehalab.simulate`` of one controller; a failed run becomes a StudioError (422)
     naming the time and state."""
-    from ..sim.simulate import SimulationError, simulate
+    from ..sim.result import SimulationError
+    from ..sim.simulate import simulate
 
     try:
         return simulate(sc, controller)
