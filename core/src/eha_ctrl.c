@@ -6,35 +6,41 @@
 #include <stddef.h>
 #include <string.h>
 
-#define EHA_X_DESC(ID, key, unit, def, lo, hi, doc) {key, unit, def, lo, hi, doc},
-static const eha_param_desc pid_table[] = {EHA_PID_PARAMS(EHA_X_DESC)};
-static const eha_param_desc ol_table[] = {EHA_OPENLOOP_PARAMS(EHA_X_DESC)};
-#undef EHA_X_DESC
+static const eha_param_desc pid_table[] = {EHA_PID_PARAMS(EHA_PARAM_DESC)};
+static const eha_param_desc ol_table[] = {EHA_OPENLOOP_PARAMS(EHA_PARAM_DESC)};
 
-static const char *const names[EHA_CTRL_NTYPES] = {"openloop", "pid", "smc", "asmc", "afsmc",
-                                                   "adrc", "arc", "vffpi", "mpc"};
+/* Every controller type, the one place one is registered. */
+static const eha_ctrl_kind *const kinds[EHA_CTRL_NTYPES] = {
+    [EHA_CTRL_OPENLOOP] = &eha_ctrl_openloop_kind,
+    [EHA_CTRL_PID] = &eha_ctrl_pid_kind,
+    [EHA_CTRL_SMC] = &eha_ctrl_smc_kind,
+    [EHA_CTRL_ASMC] = &eha_ctrl_asmc_kind,
+    [EHA_CTRL_AFSMC] = &eha_ctrl_afsmc_kind,
+    [EHA_CTRL_ADRC] = &eha_ctrl_adrc_kind,
+    [EHA_CTRL_ARC] = &eha_ctrl_arc_kind,
+    [EHA_CTRL_VFFPI] = &eha_ctrl_vffpi_kind,
+    [EHA_CTRL_MPC] = &eha_ctrl_mpc_kind,
+};
+
+static const eha_ctrl_kind *kind_of(int type)
+{
+    return (type < 0 || type >= EHA_CTRL_NTYPES) ? NULL : kinds[type];
+}
 
 const char *eha_ctrl_name(int type)
 {
-    if (type < 0 || type >= EHA_CTRL_NTYPES) return "";
-    return names[type];
+    const eha_ctrl_kind *k = kind_of(type);
+    return k ? k->name : "";
 }
 
 int eha_ctrl_params(int type, const eha_param_desc **table, int *n)
 {
+    const eha_ctrl_kind *k = kind_of(type);
     if (!table || !n) return EHA_ERR_NULL;
-    switch (type) {
-    case EHA_CTRL_OPENLOOP: *table = ol_table; *n = EHA_OL_NPARAM; return EHA_OK;
-    case EHA_CTRL_PID: *table = pid_table; *n = EHA_PID_NPARAM; return EHA_OK;
-    case EHA_CTRL_SMC:
-    case EHA_CTRL_ASMC:
-    case EHA_CTRL_AFSMC: return eha_smc_params(type, table, n);
-    case EHA_CTRL_ADRC: return eha_adrc_params(table, n);
-    case EHA_CTRL_ARC: return eha_arc_params(table, n);
-    case EHA_CTRL_VFFPI: return eha_vffpi_params(table, n);
-    case EHA_CTRL_MPC: return eha_mpc_params(table, n);
-    default: return EHA_ERR_PARAM;
-    }
+    if (!k) return EHA_ERR_PARAM;
+    *table = k->table;
+    *n = k->n_params;
+    return EHA_OK;
 }
 
 int eha_ctrl_reset(eha_ctrl *c)
@@ -42,15 +48,8 @@ int eha_ctrl_reset(eha_ctrl *c)
     if (!c) return EHA_ERR_NULL;
     if (!c->initialised) return EHA_ERR_USAGE;
     memset(&c->out, 0, sizeof c->out);
-    switch (c->type) {
-    case EHA_CTRL_OPENLOOP: memset(c->st, 0, sizeof c->st); return EHA_OK;
-    case EHA_CTRL_PID: return eha_pid_reset(c);
-    case EHA_CTRL_ADRC: return eha_adrc_reset(c);
-    case EHA_CTRL_ARC: return eha_arc_reset(c);
-    case EHA_CTRL_VFFPI: return eha_vffpi_reset(c);
-    case EHA_CTRL_MPC: return eha_mpc_reset(c);
-    default: return eha_smc_reset(c);
-    }
+    memset(c->st, 0, sizeof c->st);
+    return kinds[c->type]->reset ? kinds[c->type]->reset(c) : EHA_OK;
 }
 
 int eha_ctrl_init(eha_ctrl *c, int type, const double *params, int n, double dt, int *bad)
@@ -71,16 +70,8 @@ int eha_ctrl_init(eha_ctrl *c, int type, const double *params, int n, double dt,
     }
     c->type = type;
     c->dt = (eha_real)dt;
-    if (type >= EHA_CTRL_SMC && type <= EHA_CTRL_AFSMC) {
-        rc = eha_smc_check(c, bad);
-        if (rc != EHA_OK) return rc;
-    }
-    if (type == EHA_CTRL_ARC) {
-        rc = eha_arc_check(c, bad);
-        if (rc != EHA_OK) return rc;
-    }
-    if (type == EHA_CTRL_MPC) {
-        rc = eha_mpc_check(c, bad);
+    if (kinds[type]->check) {
+        rc = kinds[type]->check(c, bad);
         if (rc != EHA_OK) return rc;
     }
     c->initialised = 1;
@@ -91,15 +82,7 @@ int eha_ctrl_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
 {
     if (!c || !m || !u) return EHA_ERR_NULL;
     if (!c->initialised) return EHA_ERR_USAGE;
-    switch (c->type) {
-    case EHA_CTRL_OPENLOOP: return eha_openloop_step(c, m, u);
-    case EHA_CTRL_PID: return eha_pid_step(c, m, u);
-    case EHA_CTRL_ADRC: return eha_adrc_step(c, m, u);
-    case EHA_CTRL_ARC: return eha_arc_step(c, m, u);
-    case EHA_CTRL_VFFPI: return eha_vffpi_step(c, m, u);
-    case EHA_CTRL_MPC: return eha_mpc_step(c, m, u);
-    default: return eha_smc_step(c, m, u);
-    }
+    return kinds[c->type]->step(c, m, u);
 }
 
 /* saturation helper shared by the controllers */
@@ -173,12 +156,6 @@ int eha_openloop_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
 /* PID state: st[0] integrator, st[1] filtered derivative, st[2] previous
  * differentiated signal, st[3] 1 once a sample has been taken, st[4..6]
  * reference prefilter. */
-int eha_pid_reset(eha_ctrl *c)
-{
-    memset(c->st, 0, sizeof c->st);
-    return EHA_OK;
-}
-
 int eha_pid_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
 {
     const eha_real *p = c->p;
@@ -207,3 +184,12 @@ int eha_pid_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
 }
 
 long eha_ctrl_out_offset(void) { return (long)offsetof(eha_ctrl, out); }
+
+const eha_ctrl_kind eha_ctrl_openloop_kind = {
+    .name = "openloop", .table = ol_table, .n_params = EHA_OL_NPARAM,
+    .step = eha_openloop_step,
+};
+const eha_ctrl_kind eha_ctrl_pid_kind = {
+    .name = "pid", .table = pid_table, .n_params = EHA_PID_NPARAM,
+    .step = eha_pid_step,
+};

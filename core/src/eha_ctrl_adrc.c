@@ -24,7 +24,6 @@
 #include "eha/eha_ctrl.h"
 
 #include <math.h>
-#include <string.h>
 
 #define EHA_KV_DEFAULT 0.011549296585513720
 
@@ -38,26 +37,9 @@
 #define X_ENUM(ID, key, unit, def, lo, hi, doc) D_##ID,
 enum { ADRC_PARAMS(X_ENUM) D_NPARAM };
 #undef X_ENUM
-#define X_DESC(ID, key, unit, def, lo, hi, doc) {key, unit, def, lo, hi, doc},
-static const eha_param_desc adrc_table[] = {ADRC_PARAMS(X_DESC)};
-#undef X_DESC
+static const eha_param_desc adrc_table[] = {ADRC_PARAMS(EHA_PARAM_DESC)};
 
 enum { ST_Z1 = 0, ST_Z2 = 1, ST_U = 2, ST_STARTED = 3, ST_Y = 4 };
-
-int eha_adrc_params(const eha_param_desc **table, int *n)
-{
-    if (!table || !n) return EHA_ERR_NULL;
-    *table = adrc_table;
-    *n = D_NPARAM;
-    return EHA_OK;
-}
-
-int eha_adrc_reset(eha_ctrl *c)
-{
-    if (!c) return EHA_ERR_NULL;
-    memset(c->st, 0, sizeof c->st);
-    return EHA_OK;
-}
 
 int eha_adrc_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
 {
@@ -90,3 +72,9 @@ int eha_adrc_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
     *u = us;
     return EHA_OK;
 }
+
+/* what eha_ctrl_* dispatches on (eha_ctrl.c lists every kind) */
+const eha_ctrl_kind eha_ctrl_adrc_kind = {
+    .name = "adrc", .table = adrc_table, .n_params = D_NPARAM,
+    .step = eha_adrc_step,
+};

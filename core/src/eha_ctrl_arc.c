@@ -63,21 +63,11 @@
 #define X_ENUM(ID, key, unit, def, lo, hi, doc) R_##ID,
 enum { ARC_PARAMS(X_ENUM) R_NPARAM };
 #undef X_ENUM
-#define X_DESC(ID, key, unit, def, lo, hi, doc) {key, unit, def, lo, hi, doc},
-static const eha_param_desc arc_table[] = {ARC_PARAMS(X_DESC)};
-#undef X_DESC
+static const eha_param_desc arc_table[] = {ARC_PARAMS(EHA_PARAM_DESC)};
 
 typedef char eha_arc_static_check_param[(R_NPARAM <= EHA_CTRL_MAXPARAM) ? 1 : -1];
 
 enum { ST_STARTED = 0, ST_M = 1, ST_C = 2, ST_F = 3, ST_Y = 4 };
-
-int eha_arc_params(const eha_param_desc **table, int *n)
-{
-    if (!table || !n) return EHA_ERR_NULL;
-    *table = arc_table;
-    *n = R_NPARAM;
-    return EHA_OK;
-}
 
 int eha_arc_check(const eha_ctrl *c, int *bad)
 {
@@ -170,3 +160,9 @@ int eha_arc_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
     *u = us;
     return EHA_OK;
 }
+
+/* what eha_ctrl_* dispatches on (eha_ctrl.c lists every kind) */
+const eha_ctrl_kind eha_ctrl_arc_kind = {
+    .name = "arc", .table = arc_table, .n_params = R_NPARAM,
+    .check = eha_arc_check, .reset = eha_arc_reset, .step = eha_arc_step,
+};

@@ -70,9 +70,7 @@
 #define X_ENUM(ID, key, unit, def, lo, hi, doc) P_##ID,
 enum { MPC_PARAMS(X_ENUM) P_NPARAM };
 #undef X_ENUM
-#define X_DESC(ID, key, unit, def, lo, hi, doc) {key, unit, def, lo, hi, doc},
-static const eha_param_desc mpc_table[] = {MPC_PARAMS(X_DESC)};
-#undef X_DESC
+static const eha_param_desc mpc_table[] = {MPC_PARAMS(EHA_PARAM_DESC)};
 
 /* layout of c->st: scalars, the dt model (observer), then the QP data */
 enum {
@@ -85,14 +83,6 @@ enum {
 
 typedef char eha_mpc_static_check_state[(ST_END <= EHA_CTRL_MAXSTATE) ? 1 : -1];
 typedef char eha_mpc_static_check_param[(P_NPARAM <= EHA_CTRL_MAXPARAM) ? 1 : -1];
-
-int eha_mpc_params(const eha_param_desc **table, int *n)
-{
-    if (!table || !n) return EHA_ERR_NULL;
-    *table = mpc_table;
-    *n = P_NPARAM;
-    return EHA_OK;
-}
 
 int eha_mpc_check(const eha_ctrl *c, int *bad)
 {
@@ -398,3 +388,9 @@ int eha_mpc_qp(const eha_ctrl *c, const eha_real **h, const eha_real **fz, const
     *n = (int)c->p[P_HORIZON];
     return EHA_OK;
 }
+
+/* what eha_ctrl_* dispatches on (eha_ctrl.c lists every kind) */
+const eha_ctrl_kind eha_ctrl_mpc_kind = {
+    .name = "mpc", .table = mpc_table, .n_params = P_NPARAM,
+    .check = eha_mpc_check, .reset = eha_mpc_reset, .step = eha_mpc_step,
+};

@@ -88,11 +88,9 @@ enum { AFSMC_PARAMS(X_ENUM_F) F_NPARAM };
 #undef X_ENUM_A
 #undef X_ENUM_F
 
-#define X_DESC(ID, key, unit, def, lo, hi, doc) {key, unit, def, lo, hi, doc},
-static const eha_param_desc smc_table[] = {SMC_PARAMS(X_DESC)};
-static const eha_param_desc asmc_table[] = {ASMC_PARAMS(X_DESC)};
-static const eha_param_desc afsmc_table[] = {AFSMC_PARAMS(X_DESC)};
-#undef X_DESC
+static const eha_param_desc smc_table[] = {SMC_PARAMS(EHA_PARAM_DESC)};
+static const eha_param_desc asmc_table[] = {ASMC_PARAMS(EHA_PARAM_DESC)};
+static const eha_param_desc afsmc_table[] = {AFSMC_PARAMS(EHA_PARAM_DESC)};
 
 /* State layout in c->st[] */
 enum {
@@ -152,17 +150,6 @@ static void get_cfg(const eha_ctrl *c, smc_cfg *g)
         g->r0 = p[F_R0]; g->rmin = p[F_RMIN]; g->rmax = p[F_RMAX]; g->sigma_r = p[F_SIGMA_R];
         g->kv = p[F_KV];
         break;
-    }
-}
-
-int eha_smc_params(int type, const eha_param_desc **table, int *n)
-{
-    if (!table || !n) return EHA_ERR_NULL;
-    switch (type) {
-    case EHA_CTRL_SMC: *table = smc_table; *n = S_NPARAM; return EHA_OK;
-    case EHA_CTRL_ASMC: *table = asmc_table; *n = A_NPARAM; return EHA_OK;
-    case EHA_CTRL_AFSMC: *table = afsmc_table; *n = F_NPARAM; return EHA_OK;
-    default: return EHA_ERR_PARAM;
     }
 }
 
@@ -380,3 +367,17 @@ int eha_smc_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
     *u = us;
     return EHA_OK;
 }
+
+/* what eha_ctrl_* dispatches on (eha_ctrl.c lists every kind) */
+const eha_ctrl_kind eha_ctrl_smc_kind = {
+    .name = "smc", .table = smc_table, .n_params = S_NPARAM,
+    .check = eha_smc_check, .reset = eha_smc_reset, .step = eha_smc_step,
+};
+const eha_ctrl_kind eha_ctrl_asmc_kind = {
+    .name = "asmc", .table = asmc_table, .n_params = A_NPARAM,
+    .check = eha_smc_check, .reset = eha_smc_reset, .step = eha_smc_step,
+};
+const eha_ctrl_kind eha_ctrl_afsmc_kind = {
+    .name = "afsmc", .table = afsmc_table, .n_params = F_NPARAM,
+    .check = eha_smc_check, .reset = eha_smc_reset, .step = eha_smc_step,
+};

@@ -17,7 +17,6 @@
 #include "eha/eha_ctrl.h"
 
 #include <math.h>
-#include <string.h>
 
 #define EHA_KV_DEFAULT 0.011549296585513720 /* 0.95 * 24e-6 / (2 pi) / (pi/4 0.02^2) */
 
@@ -33,26 +32,9 @@
 #define X_ENUM(ID, key, unit, def, lo, hi, doc) V_##ID,
 enum { VFFPI_PARAMS(X_ENUM) V_NPARAM };
 #undef X_ENUM
-#define X_DESC(ID, key, unit, def, lo, hi, doc) {key, unit, def, lo, hi, doc},
-static const eha_param_desc vffpi_table[] = {VFFPI_PARAMS(X_DESC)};
-#undef X_DESC
+static const eha_param_desc vffpi_table[] = {VFFPI_PARAMS(EHA_PARAM_DESC)};
 
 enum { ST_I = 0, ST_STARTED = 1, ST_Y = 2 };
-
-int eha_vffpi_params(const eha_param_desc **table, int *n)
-{
-    if (!table || !n) return EHA_ERR_NULL;
-    *table = vffpi_table;
-    *n = V_NPARAM;
-    return EHA_OK;
-}
-
-int eha_vffpi_reset(eha_ctrl *c)
-{
-    if (!c) return EHA_ERR_NULL;
-    memset(c->st, 0, sizeof c->st);
-    return EHA_OK;
-}
 
 int eha_vffpi_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
 {
@@ -76,3 +58,9 @@ int eha_vffpi_step(eha_ctrl *c, const eha_meas *m, eha_real *u)
     *u = us;
     return EHA_OK;
 }
+
+/* what eha_ctrl_* dispatches on (eha_ctrl.c lists every kind) */
+const eha_ctrl_kind eha_ctrl_vffpi_kind = {
+    .name = "vffpi", .table = vffpi_table, .n_params = V_NPARAM,
+    .step = eha_vffpi_step,
+};

@@ -62,6 +62,11 @@ typedef struct eha_param_desc {
     const char *doc;
 } eha_param_desc;
 
+/* A parameter table entry from an X-macro row X(ID, key, unit, default, lo, hi, doc),
+ * the one definition every controller table is built with. */
+#define EHA_PARAM_DESC(ID, KEY, UNIT, DEF, LO, HI, DOC) \
+    {.key = KEY, .unit = UNIT, .def = DEF, .lo = LO, .hi = HI, .doc = DOC},
+
 #define EHA_CTRL_MAXPARAM 48
 /* compile-time maximum MPC horizon: the MPC keeps its condensed Hessian
  * (N x N) and prediction matrices in the state array. A target without the
@@ -95,6 +100,24 @@ int eha_ctrl_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
 /* byte offset of the out member (for front ends reading internals) */
 long eha_ctrl_out_offset(void);
 
+/* ---- one controller type: what eha_ctrl_* dispatches on ----
+ * Each family file defines its kinds with designated initialisers; eha_ctrl.c lists
+ * them by type (the one place a new controller is registered, docs/architecture.md). */
+typedef struct eha_ctrl_kind {
+    const char *name;               /* "pid", "smc", ... (eha_ctrl_name) */
+    const eha_param_desc *table;    /* parameters, key order = index in p */
+    int n_params;
+    /* cross-parameter limits, each value already inside its table range; NULL: none */
+    int (*check)(const eha_ctrl *c, int *bad);
+    /* the initial state beyond zero (eha_ctrl_reset zeroes c->st and c->out first); NULL: none */
+    int (*reset)(eha_ctrl *c);
+    int (*step)(eha_ctrl *c, const eha_meas *m, eha_real *u);
+} eha_ctrl_kind;
+
+extern const eha_ctrl_kind eha_ctrl_openloop_kind, eha_ctrl_pid_kind, eha_ctrl_smc_kind,
+    eha_ctrl_asmc_kind, eha_ctrl_afsmc_kind, eha_ctrl_adrc_kind, eha_ctrl_arc_kind,
+    eha_ctrl_vffpi_kind, eha_ctrl_mpc_kind;
+
 /* ---- per-type implementations (dispatched by eha_ctrl_*) ---- */
 #define EHA_PID_PARAMS(X) \
     X(KP,   "kp",  "rad/s/m",       45.0294947014537, -1e12, 1e12, "proportional gain (default: the paper's 0.43 read as rpm per mm)") \
@@ -119,7 +142,6 @@ enum { EHA_OPENLOOP_PARAMS(EHA_X_ENUM) EHA_OL_NPARAM };
 #undef EHA_X_ENUM
 
 int eha_pid_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
-int eha_pid_reset(eha_ctrl *c);
 int eha_openloop_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
 
 /* ---- building blocks shared by the controllers (eha_ctrl.c) ---- */
@@ -140,23 +162,16 @@ void eha_ctrl_reference(eha_real *y, eha_real tau, eha_real dt, const eha_meas *
 void eha_ctrl_observer(eha_real *xh, eha_real bw, eha_real dt, eha_real x);
 
 /* SMC family (eha_ctrl_smc.c): tables and step functions for SMC, ASMC, AFSMC */
-int eha_smc_params(int type, const eha_param_desc **table, int *n);
 int eha_smc_check(const eha_ctrl *c, int *bad);
 int eha_smc_reset(eha_ctrl *c);
 int eha_smc_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
 
 /* ADRC, ARC, velocity feed-forward + PI: one file each, same shape */
-int eha_adrc_params(const eha_param_desc **table, int *n);
-int eha_adrc_reset(eha_ctrl *c);
 int eha_adrc_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
-int eha_arc_params(const eha_param_desc **table, int *n);
 int eha_arc_check(const eha_ctrl *c, int *bad);
 int eha_arc_reset(eha_ctrl *c);
 int eha_arc_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
-int eha_vffpi_params(const eha_param_desc **table, int *n);
-int eha_vffpi_reset(eha_ctrl *c);
 int eha_vffpi_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
-int eha_mpc_params(const eha_param_desc **table, int *n);
 int eha_mpc_check(const eha_ctrl *c, int *bad);
 int eha_mpc_reset(eha_ctrl *c);
 int eha_mpc_step(eha_ctrl *c, const eha_meas *m, eha_real *u);
