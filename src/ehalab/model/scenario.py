@@ -21,6 +21,17 @@ import numpy as np
 
 from . import core as _core
 from .circuit import DEFAULT_CIRCUIT, Circuit, CircuitError, load_circuit
+from .plantcheck import check_start, load_at_start, piston_areas, relief_hold, start_warnings
+from .schema import (
+    BUILTIN_CONTROLLERS,
+    REMOVED_SOLVERS,
+    SOLVERS,
+    Key,
+    ScenarioError,
+    circuit_schema,
+    reference_markdown,
+    schema,
+)
 from .units import UnitError, to_si
 
 if sys.version_info >= (3, 11):
@@ -30,156 +41,14 @@ else:  # pragma: no cover
 
 __all__ = ["Scenario", "ScenarioError", "load_scenario", "list_scenarios", "bundled_text",
            "schema", "Key", "BUILTIN_CONTROLLERS", "reference_markdown", "relief_hold",
-           "start_warnings"]
+           "start_warnings", "SOLVERS", "REMOVED_SOLVERS", "circuit_schema", "piston_areas",
+           "load_at_start", "scenario_descriptions", "convert_value"]
 
-BUILTIN_CONTROLLERS = tuple(_core.CTRL_TYPES)
 _INDEXED = re.compile(r"^(?P<key>[\w.]+)\[(?P<i>\d+)\]$")
-SOLVERS = {"rk4": 0, "dopri5": 1, "extrapolation": 3}
-# 2 was "rosenbrock" (ode23s): wrong at its default tolerance (1 mm, 50 bar on
-# case3-sine), removed; a scenario naming it gets this one line
-REMOVED_SOLVERS = {"rosenbrock": "it was inaccurate at its default tolerance (about 1 mm and "
-                   "50 bar off on case3-sine); use extrapolation (stiff, the default), dopri5 or rk4"}
-
 
 #: largest scenario file read: far above any real one (the bundled ones are ~2 kB),
 #: far below what makes parsing slow (a 12 M-entry array is ~100 MB)
 MAX_FILE_BYTES = 1_000_000
-
-
-class ScenarioError(ValueError):
-    """Invalid scenario: the message names the key, the value and the limit."""
-
-
-@dataclass(frozen=True)
-class Key:
-    """One scenario key of the schema.
-
-    Attributes
-    ----------
-    key : str
-        Dotted key.
-    unit : str
-        SI unit (pint syntax; ``""`` if dimensionless).
-    default : object
-        Default value (SI).
-    lo, hi : float or None
-        Admissible range (inclusive).
-    doc : str
-        Meaning.
-    kind : str
-        ``float``, ``int``, ``str``, ``list`` or ``strlist``.
-    choices : tuple of str
-        Admissible values of a ``str`` key.
-    """
-
-    key: str
-    unit: str
-    default: Any
-    lo: float | None
-    hi: float | None
-    doc: str
-    kind: str = "float"  # float | int | str | list | strlist
-    choices: tuple[str, ...] = ()
-
-
-def _signal_keys(prefix: str, unit: str, what: str) -> list[Key]:
-    return [
-        Key(f"{prefix}.kind", "", "const", None, None,
-            f"{what}: const | steps | sine | table", "str", tuple(_core.SIG_KINDS)),
-        Key(f"{prefix}.offset", unit, 0.0, -1e12, 1e12,
-            f"{what}: constant value, initial value of steps, or sine offset"),
-        Key(f"{prefix}.amplitude", unit, 0.0, -1e12, 1e12, f"{what}: sine amplitude"),
-        Key(f"{prefix}.frequency", "Hz", 0.0, 0.0, 1e6, f"{what}: sine frequency"),
-        Key(f"{prefix}.phase", "rad", 0.0, -1e6, 1e6,
-            f"{what}: sine phase (a value 90 deg ahead of a sine reference has phase +pi/2)"),
-        Key(f"{prefix}.start", "s", 0.0, -1e9, 1e9,
-            f"{what}: time origin t0 of the sine (value held before it)"),
-        Key(f"{prefix}.times", "s", [], None, None,
-            f"{what}: switching times (steps) or breakpoints (table), increasing", "list"),
-        Key(f"{prefix}.values", unit, [], None, None,
-            f"{what}: values from each switching time on (steps) or at each breakpoint (table)",
-            "list"),
-    ]
-
-
-def schema(circuit: str | Circuit = DEFAULT_CIRCUIT) -> dict[str, Key]:
-    """All scenario keys of a circuit's scenarios, in documentation order.
-
-    Parameters
-    ----------
-    circuit : str or Circuit
-        Bundled circuit name or circuit file (default: the paper's).
-
-    Returns
-    -------
-    dict of str to Key
-        Dotted key -> its unit, default, admissible range and description.
-    """
-    return dict(circuit_schema(circuit if isinstance(circuit, Circuit) else load_circuit(circuit)))
-
-
-def _schema_list(circ: Circuit) -> list[Key]:
-    cmd_unit, cmd_doc = circ.command
-    keys = [
-        Key("name", "", "", None, None, "scenario name", "str"),
-        Key("circuit", "", DEFAULT_CIRCUIT, None, None,
-            "the circuit simulated: a bundled name (`ehalab circuits`) or a circuit file", "str"),
-        Key("description", "", "", None, None, "what the scenario shows", "str"),
-        Key("preset", "", "paper", None, None,
-            "parameter preset the plant keys override (only `paper`: Table 1 + our choices)",
-            "str", ("paper",)),
-        Key("default_controller", "", "pid", None, None,
-            "controller run when none is named (--controller)", "str",
-            BUILTIN_CONTROLLERS),
-        Key("compare", "", [], None, None,
-            "controllers compared by `ehalab reproduce` (the paper's pairing)", "strlist"),
-        Key("sim.duration", "s", 5.0, 1e-6, 1e7, "simulated time"),
-        Key("sim.sample_time", "s", 0.01, 1e-6, 100.0,
-            "control sample time (zero-order hold on the command)"),
-        Key("sim.solver", "", "extrapolation", None, None,
-            ("integrator between samples: rk4 (fixed step) | dopri5 (explicit, adaptive) | "
-             "extrapolation (linearly implicit Euler extrapolation, order 4, adaptive, stiff)"),
-            "str", tuple(SOLVERS)),
-        Key("sim.step", "s", 1e-5, 1e-9, 100.0,
-            "RK4 step (the sample time must be an integer multiple of it); initial step of "
-            "the adaptive solvers"),
-        Key("sim.rtol", "", 1e-6, 1e-13, 1e-2, "relative tolerance of the adaptive solvers"),
-        Key("sim.max_steps", "", 1_000_000, 1, 1e12,
-            "most integrator steps in one sample before the run fails", "int"),
-        Key("sensor.position_noise", "m", 0.0, 0.0, 1.0,
-            "standard deviation of Gaussian position-sensor noise"),
-        Key("sensor.position_quantum", "m", 0.0, 0.0, 1.0,
-            "position-sensor quantisation step (0 = none)"),
-        Key("sensor.seed", "", 1, 0, 2**63, "seed of the sensor-noise generator", "int"),
-    ]
-    keys += _signal_keys("reference", "m", "position reference x_ref")
-    keys += _signal_keys("load", "N", "external force F opposing extension (eq. 1)")
-    keys += _signal_keys("command", cmd_unit, cmd_doc)
-    for k, unit, d, lo, hi, doc in circ.params:
-        keys.append(Key(f"plant.{k}", unit, d, lo, hi, doc))
-    for name in BUILTIN_CONTROLLERS:
-        for k, unit, d, lo, hi, doc in _core.ctrl_table(name):
-            keys.append(Key(f"controller.{name}.{k}", unit, d, lo, hi, doc))
-    return keys
-
-
-_SCHEMAS: dict[str, dict[str, Key]] = {}
-
-
-def circuit_schema(circ: Circuit | None = None) -> dict[str, Key]:
-    """The schema of a loaded circuit, remembered (not a copy: do not modify it).
-
-    Parameters
-    ----------
-    circ : Circuit, optional
-        The circuit (default: the paper's).
-    """
-    if circ is None:
-        circ = load_circuit(DEFAULT_CIRCUIT)
-    tag = circ.netlist + circ.command[0]
-    if tag not in _SCHEMAS:
-        _SCHEMAS[tag] = {k.key: k for k in _schema_list(circ)}
-    return _SCHEMAS[tag]
 
 
 def _flatten(d: dict, prefix: str = "", source: str = "<dict>",
@@ -440,7 +309,7 @@ class Scenario:
             raise ScenarioError(
                 f"plant.initial.position = {v['plant.initial.position']:g} m must lie within the "
                 f"stroke [0, {v['plant.cylinder.stroke']:g}] m")
-        _check_start(v)
+        check_start(v)
         for sig in ("reference", "load", "command"):
             kind = v[f"{sig}.kind"]
             t, vv = v[f"{sig}.times"], v[f"{sig}.values"]
@@ -522,144 +391,6 @@ class Scenario:
         import tomli_w
 
         return tomli_w.dumps(dict(self.raw))
-
-
-def piston_areas(v: dict[str, Any]) -> tuple[float, float]:
-    """Piston areas [m^2]: (cap side A_p, rod side A_r = A_p - rod).
-
-    Parameters
-    ----------
-    v : dict
-        Scenario values (SI): ``plant.cylinder.piston_diameter``, ``rod_diameter``.
-    """
-    ap = 0.25 * math.pi * v["plant.cylinder.piston_diameter"] ** 2
-    return ap, ap - 0.25 * math.pi * v["plant.cylinder.rod_diameter"] ** 2
-
-
-def relief_hold(v: dict[str, Any], full_open: bool = False) -> tuple[float, float]:
-    """Largest static loads [N] the relief valve holds: (pushing, pulling).
-
-    A load F opposing extension is held by the cap chamber, A_p p1 - A_r p_t = F,
-    and p1 cannot stay above the relief setting p_set (fully open at
-    p_set + p_tr); a pulling load by the rod chamber, A_r p2 - A_p p_t = -F.
-
-    Parameters
-    ----------
-    v : dict
-        Scenario values (SI).
-    full_open : bool
-        Use the fully open pressure p_set + p_tr instead of the setting.
-    """
-    ap, ar = piston_areas(v)
-    pr = v["plant.relief.pressure"] + (v["plant.relief.transition_pressure"] if full_open else 0.0)
-    pt = v["plant.tank.pressure"]
-    return ap * pr - ar * pt, ar * pr - ap * pt
-
-
-def load_at_start(v: dict[str, Any]) -> float:
-    """The external load f_ext(0) [N] of a scenario's load signal.
-
-    Parameters
-    ----------
-    v : dict
-        Scenario values (SI): the ``load.*`` keys.
-    """
-    kind, off, t, vals = (v[f"load.{k}"] for k in ("kind", "offset", "times", "values"))
-    if kind == "steps":
-        return next((b for a, b in reversed(list(zip(t, vals))) if a <= 0.0), off)
-    if kind == "table":
-        return vals[0] if vals else off
-    if kind == "sine":
-        return off + v["load.amplitude"] * math.sin(v["load.phase"])
-    return off
-
-
-#: the keys the relief-valve start checks need (circuits with a tank, a relief
-#: valve and the paper's initial keys)
-_RELIEF_KEYS = ("plant.relief.pressure", "plant.relief.transition_pressure", "plant.tank.pressure",
-                "plant.cylinder.piston_diameter", "plant.initial.equilibrium", "plant.initial.p1",
-                "plant.initial.p2")
-
-
-def _check_start(v: dict[str, Any]) -> None:
-    """Refuse a starting state the plant cannot be in: an equilibrium load beyond
-    what the fully open relief valve holds, or given pressures outside
-    [vapour pressure, relief fully open]."""
-    if not all(k in v for k in _RELIEF_KEYS):
-        return
-    p_vap = v["plant.fluid.vapour_pressure"] - v["plant.fluid.atmospheric_pressure"]
-    p_full = v["plant.relief.pressure"] + v["plant.relief.transition_pressure"]
-    full = (f"the relief valve's full opening, plant.relief.pressure + "
-            f"plant.relief.transition_pressure = {p_full:g} Pa")
-    if v["plant.initial.equilibrium"] > 0.5:
-        f = load_at_start(v) + v["plant.cylinder.viscous_damping"] * v["plant.initial.velocity"]
-        ap, ar = piston_areas(v)
-        pt = v["plant.tank.pressure"]
-        p1 = (f + ar * pt) / ap
-        side, p = ("p1 (cap side)", p1) if p1 >= pt else ("p2 (rod side)", (ap * pt - f) / ar)
-        x0, stroke = v["plant.initial.position"], v["plant.cylinder.stroke"]
-        on_stop = x0 <= 0.0 if p1 >= pt else x0 >= stroke
-        if p > p_full and not on_stop:  # on its end stop the stop carries the load
-            push, pull = relief_hold(v)
-            raise ScenarioError(
-                f"plant.relief.pressure = {v['plant.relief.pressure']:g} Pa holds a static load of "
-                f"at most {push:.4g} N pushing (opposing extension) and {pull:.4g} N pulling, but "
-                f"the load at t = 0 is {f:g} N (load.*, plus plant.cylinder.viscous_damping x "
-                f"plant.initial.velocity) and would start the run with {side} = {p:.4g} Pa, above "
-                f"{full}: lower the load, raise plant.relief.pressure, or start the piston on "
-                f"the end stop the load pushes it to (plant.initial.position = "
-                f"{0.0 if p1 >= pt else stroke:g} m)")
-        return
-    for key in ("plant.initial.p1", "plant.initial.p2"):
-        if v[key] < p_vap:
-            raise ScenarioError(
-                f"{key} = {v[key]:g} Pa (gauge) is below the vapour pressure, "
-                f"plant.fluid.vapour_pressure - plant.fluid.atmospheric_pressure = {p_vap:g} Pa "
-                "gauge: no chamber pressure can start there")
-        if v[key] > p_full:
-            raise ScenarioError(f"{key} = {v[key]:g} Pa (gauge) is above {full}: the valve "
-                                "cannot hold it")
-
-
-def start_warnings(sc: Scenario) -> list[str]:
-    """Legal but physically pinned scenarios: a load that, during the run,
-    exceeds what the relief valve holds drives the piston onto its end stop,
-    so every controller gives the same (meaningless) result.
-
-    Parameters
-    ----------
-    sc : Scenario
-
-    Returns
-    -------
-    list of str
-        One sentence per problem (empty when none).
-    """
-    v = sc.values
-    if not all(k in v for k in _RELIEF_KEYS):
-        return []
-    kind, off, t, vals = (v[f"load.{k}"] for k in ("kind", "offset", "times", "values"))
-    cand = [(0.0, load_at_start(v))]
-    if kind in ("steps", "table"):
-        cand += [(a, b) for a, b in zip(t, vals) if a <= v["sim.duration"]]
-    elif kind == "sine" and v["load.frequency"] > 0 and v["load.amplitude"] != 0:
-        cand += [(math.nan, off + abs(v["load.amplitude"])), (math.nan, off - abs(v["load.amplitude"]))]
-    push, pull = relief_hold(v)
-    out = []
-    t_hi, f_hi = max(cand, key=lambda c: c[1])
-    t_lo, f_lo = min(cand, key=lambda c: c[1])
-    when = (lambda tt: "" if math.isnan(tt) else f" at t = {tt:g} s")  # noqa: E731
-    if f_hi > push:
-        out.append(f"the load reaches {f_hi:g} N{when(t_hi)}, more than the {push:.4g} N the relief "
-                   f"valve holds at plant.relief.pressure = {v['plant.relief.pressure']:g} Pa: the "
-                   "piston is driven onto (or held on) its end stop, and the run shows the relief "
-                   "valve, not the controller")
-    if -f_lo > pull:
-        out.append(f"the load reaches {f_lo:g} N{when(t_lo)}, a pull beyond the {pull:.4g} N the "
-                   f"relief valve holds at plant.relief.pressure = {v['plant.relief.pressure']:g} "
-                   "Pa: the piston is drawn onto (or held on) its end stop, and the run shows the "
-                   "relief valve, not the controller")
-    return out
 
 
 def _circuit_of(name: Any, source: str) -> Circuit:
@@ -773,77 +504,3 @@ def load_scenario(name_or_path: str | Path | Scenario | dict,
         sc.values["name"] = Path(label).stem if label.endswith(".toml") else label
         sc.raw.setdefault("name", sc.values["name"])
     return sc.with_overrides(overrides)
-
-
-def reference_markdown() -> str:
-    """``docs/scenario-reference.md``, generated from :func:`schema` (a test
-    keeps the file and the schema identical)."""
-    out = ["# Scenario reference", "",
-           "Every key a scenario file (TOML) or `--set KEY=VALUE` accepts. Values are plain",
-           "numbers in the unit shown (SI) or strings of a number followed by a unit pint knows",
-           '(`"24 cc/rev"`, `"1.5 GPa"`, `"1000 rpm"`, `"90 deg"`, `"2.7e-9 m^3/(s*Pa)"`): unit',
-           "names joined by `*`, `/`, a space, parentheses and whole powers up to 12 (`m**3`,",
-           "`m^3`); no other arithmetic is evaluated. Pressures are gauge unless",
-           "the key says absolute. A bare number, also inside a string, is taken in the unit",
-           "shown. Angles are explicit: the power of the angle in the value must be the one of",
-           'the unit (`"24 cc/rev"`, `"1000 rpm"`, not `"24 cc"`, `"24 cc*rev"` or `"10 Hz"`;',
-           '`"90 deg"`, not `"90 deg**2"`): pint alone would silently lose factors of 2 pi.',
-           "numpy scalars and 1-d arrays are accepted as values; one key given twice, in any",
-           "two spellings (`\"plant.load.mass\"` and `load.mass` under `[plant]`), is refused.",
-           "Generated from `ehalab.model.scenario.schema()`: do not edit by",
-           "hand, run `ehalab keys --markdown > docs/scenario-reference.md`.", "",
-           "Cross-checks beyond the ranges: `plant.cylinder.rod_diameter` < piston diameter;",
-           "`plant.initial.position` within the stroke; vapour pressure below tank pressure;",
-           "`sim.sample_time` an integer multiple of `sim.step` for `rk4`; `sim.duration` an",
-           "integer multiple of `sim.sample_time`; `steps`/`table` signals need as many `times` as `values`,",
-           "strictly increasing (at most 64). The starting state must be one the plant can be in:",
-           "with `plant.initial.equilibrium = 1` the load at t = 0 must not need a chamber",
-           "pressure above the relief valve's full opening (`plant.relief.pressure` +",
-           "`plant.relief.transition_pressure`; the message names the largest load the setting",
-           "holds) unless the piston starts on the end stop the load pushes it to, and",
-           "`plant.initial.p1`/`p2` must lie between the vapour pressure and that",
-           "opening. A load that exceeds what the relief holds later in the run is legal but",
-           "pins the piston on its end stop: `simulate` warns. Scenario files are at most 1 MB.", "",
-           "One entry of a list key is set with an index: `--set reference.values[0]=60mm`",
-           "(`ehalab sweep --vary` takes the same `KEY[i]`).", ""]
-    section = None
-    paper = schema()
-    for k in paper.values():
-        top = k.key.split(".")[0] if "." in k.key else ""
-        if top == "controller" and k.key.count(".") >= 2:
-            top = ".".join(k.key.split(".")[:2])
-        if top != section:
-            section = top
-            out += ["", f"## `{section}`" if section else "## top level",
-                    "", "| key | unit | default | range | meaning |", "|---|---|---|---|---|"]
-        out.append(_reference_row(k))
-    # the other bundled circuits: their keys beyond (or differing from) eha-paper's
-    from .circuit import list_circuits
-
-    for name in list_circuits():
-        if name == DEFAULT_CIRCUIT:
-            continue
-        sch = schema(name)
-        rows = [k for k in sch.values() if k.key not in paper or k != paper[k.key]]
-        gone = [k for k in paper if k.startswith("plant.") and k not in sch]
-        out += ["", f"## circuit `{name}` (`circuit = \"{name}\"`)", "",
-                f"Keys that differ from or add to `eha-paper`'s; {len(gone)} `plant.*` keys of "
-                f"`eha-paper` do not exist here ({', '.join(f'`{g}`' for g in gone) or 'none'}).",
-                "", "| key | unit | default | range | meaning |", "|---|---|---|---|---|"]
-        out += [_reference_row(k) for k in rows]
-    return "\n".join(out).replace("\n\n\n", "\n\n") + "\n"
-
-
-def _reference_row(k: Key) -> str:
-    d = k.default
-    if isinstance(d, float):
-        d = f"{d:.6g}"
-    elif isinstance(d, list):
-        d = "[]"
-    rng = ""
-    if k.choices:
-        rng = " \\| ".join(k.choices)
-    elif k.lo is not None:
-        rng = f"[{k.lo:.6g}, {k.hi:.6g}]"
-    doc = k.doc.replace("|", "\\|")
-    return f"| `{k.key}` | {k.unit or '-'} | {d} | {rng} | {doc} |"
