@@ -57,7 +57,7 @@ def main() -> None:
 
     n = a.runs_per_part
     rng = np.random.default_rng(0)
-    schema = studies._schema({"plant.load.mass": "float64"})
+    schema = studies._common._schema({"plant.load.mass": "float64"})
 
     def records(first: int) -> dict:
         r = {"run": list(range(first, first + n)), "seed": [1] * n, "status": ["ok"] * n,

@@ -92,17 +92,21 @@ def _private_imports(me: str, is_package: bool, text: str) -> list[str]:
             parts = full.split(".")
             for i, part in enumerate(parts):
                 if part.startswith("_") and not part.startswith("__"):
-                    owner = ".".join(parts[:i])  # the package the private name belongs to
+                    # the package the private name belongs to; the names of a private module
+                    # (``studies._common``) are its package's
+                    cut = i - 1 if i and parts[i - 1].startswith("_") else i
+                    owner = ".".join(parts[:cut])
                     if not (me == owner or me.startswith(owner + ".")):
                         bad.append(f"{me}:{node.lineno} imports {full}")
+                        break
     return bad
 
 
 def test_no_module_imports_another_packages_private_names():
     """A private name (``_x``) is used only inside the package that owns it: the
     package's utilities ``ehalab._atomic`` and ``ehalab._optional`` anywhere in ehalab,
-    ``ehalab.studies._spec`` inside ehalab.studies, a module's ``_helper`` in no other
-    module."""
+    ``ehalab.studies._spec`` and the helpers of ``ehalab.studies._common`` inside
+    ehalab.studies, a public module's ``_helper`` in no other module."""
     bad = [b for p in _sources()
            for b in _private_imports(_module_name(p), p.name == "__init__.py", p.read_text())]
     assert bad == []
@@ -120,6 +124,10 @@ def test_the_private_name_rule_can_fail():
         "ehalab.sim.probe:6 imports ehalab.studies._store"]
     assert _private_imports("ehalab.studies.probe", False, src)[:1] == [
         "ehalab.studies.probe:1 imports ehalab.model.scenario._convert"]
+    inner = "from ._common import _base\nfrom .._atomic import _x\n"
+    assert _private_imports("ehalab.studies._tune", False, inner) == []
+    assert _private_imports("ehalab.sim.loop", False, "from ..studies._common import _base\n") == [
+        "ehalab.sim.loop:1 imports ehalab.studies._common._base"]
 
 
 @pytest.mark.skipif(shutil.which("lint-imports") is None, reason="import-linter not installed")
@@ -213,3 +221,44 @@ def test_every_lazy_import_resolves():
                 except ImportError:
                     missing.append(f"{path.relative_to(ROOT)}:{line}: {target}.{name}")
     assert missing == []
+
+
+#: the size rule (issue 18): no module over MAX_MODULE_LINES lines, no function or method
+#: over MAX_FUNCTION_LINES lines of code. A function's docstring does not count (numpydoc
+#: docstrings are long by design, and tests/test_docstrings.py wants them); blank lines and
+#: comments inside the code do. Vendored and generated files are not Python here (uPlot
+#: in studio/static/vendor/ is JavaScript), so every .py file of src/ehalab is checked.
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 80
+
+
+def _oversize(text: str, name: str) -> list[str]:
+    """What breaks the size rule in one module's source."""
+    out = []
+    n = len(text.splitlines())
+    if n > MAX_MODULE_LINES:
+        out.append(f"{name}: {n} lines")
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            lines = node.end_lineno - node.lineno + 1
+            doc = node.body[0] if node.body else None
+            if (isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant)
+                    and isinstance(doc.value.value, str)):
+                lines -= doc.end_lineno - doc.lineno + 1
+            if lines > MAX_FUNCTION_LINES:
+                out.append(f"{name}:{node.lineno} {node.name}(): {lines} lines of code")
+    return out
+
+
+def test_no_module_over_600_lines_no_function_over_80():
+    bad = [b for p in _sources() for b in _oversize(p.read_text(), str(p.relative_to(ROOT)))]
+    assert bad == []
+
+
+def test_the_size_rule_can_fail():
+    """A long function fails, its docstring does not count, a long module fails."""
+    body = "".join(f"    x{i} = {i}\n" for i in range(79))
+    doc = '    """' + "doc\n" * 50 + '    """\n'
+    assert _oversize(f"def f():\n{doc}{body}", "m") == []  # def + 79: 80 lines of code
+    assert _oversize(f"def f():\n{doc}{body}    return 1\n", "m") == ["m:1 f(): 81 lines of code"]
+    assert _oversize("x = 1\n" * 601, "m") == ["m: 601 lines"]

@@ -18,7 +18,7 @@ MODULES = ["ehalab", "ehalab.model.scenario", "ehalab.sim.simulate", "ehalab.ana
            "ehalab.paper.report", "ehalab.paper.reproduce", "ehalab.paper.claims",
            "ehalab.reference.refmodel", "ehalab.cli", "ehalab.model.circuit",
            "ehalab.analysis.summary", "ehalab.studio", "ehalab.sim.result", "ehalab.sim.control",
-           "ehalab.sim.plant", "ehalab.sim.fmu_plant"]
+           "ehalab.sim.plant", "ehalab.sim.fmu_plant", "ehalab.sim.loop"]
 
 
 def _public():

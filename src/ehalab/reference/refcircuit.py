@@ -59,6 +59,14 @@ def _bulk(p, f):
     return b * _s((pa - f["fluid.vapour_pressure"]) / f["fluid.cavitation_transition"])
 
 
+#: components whose flows are valve laws (the rest: pumps, servos, cylinders)
+_VALVES = ("pocv", "relief", "check_valve", "orifice", "valve43")
+
+
+def _add(d: dict, k: str, val: float) -> None:
+    d[k] = d.get(k, 0.0) + val
+
+
 class CircuitRHS:
     """``f(t, y, u, f_ext)`` of a circuit from the documented component equations.
 
@@ -98,150 +106,166 @@ class CircuitRHS:
         self.index = {n: i for i, n in enumerate(self.names)}
 
     def __call__(self, t: float, y: np.ndarray, u: float, f_ext: float) -> np.ndarray:
-        ix = self.index
         dy = np.zeros(len(y))
         p, x, v, s = {}, {}, {}, {"@u": u, "@f": f_ext}
         q, qd, vol, force = ({} for _ in range(4))
-
-        def add(d, k, val):
-            d[k] = d.get(k, 0.0) + val
-
-        # nodes defined by states or parameters
-        for cls, name, par, po in self.comps:
-            if cls in ("volume", "accumulator"):
-                p[po["n"]] = y[ix[f"{name}_p"]]
-            elif cls == "tank":
-                p[po["n"]] = par["pressure"]
-            elif cls == "supply":
-                p[po["n"]] = par["pressure"]
-            elif cls == "mass":
-                x[po["rod"]], v[po["rod"]] = y[ix[f"{name}_x"]], y[ix[f"{name}_v"]]
-            elif cls == "servo":
-                uc = min(max(s[po["in"]], -par["max_speed"]), par["max_speed"])
-                dynamic = par["natural_frequency"] > 0 or par["time_constant"] > 0
-                s[po["out"]] = y[ix[f"{name}_omega"]] if dynamic else uc
-        # flows, volumes, forces
-        for cls, name, par, po in self.comps:
-            if cls == "pump":
-                dp = p[po["a"]] - p[po["b"]]
-                qp = par["volumetric_efficiency"] * par["displacement"] / (2 * math.pi) \
-                    * s[po["shaft"]] - par["leakage_coefficient"] * dp
-                add(q, po["a"], qp)
-                add(q, po["b"], -qp)
-                dy[ix[f"{name}_vol"]], dy[ix[f"{name}_vol_abs"]] = qp, abs(qp)
-                dy[ix[f"{name}_energy"]] = qp * dp
-            elif cls == "servo":
-                uc = min(max(s[po["in"]], -par["max_speed"]), par["max_speed"])
-                w = y[ix[f"{name}_omega"]]
-                if par["natural_frequency"] > 0:
-                    wn, wd = par["natural_frequency"], y[ix[f"{name}_omega_dot"]]
-                    dy[ix[f"{name}_omega"]] = wd
-                    dy[ix[f"{name}_omega_dot"]] = wn * wn * (uc - w) - 2 * par["damping_ratio"] * wn * wd
-                elif par["time_constant"] > 0:
-                    dy[ix[f"{name}_omega"]] = (uc - w) / par["time_constant"]
-            elif cls in ("cylinder", "double_rod_cylinder"):
-                ap = math.pi / 4 * par["piston_diameter"] ** 2
-                ar = ap - math.pi / 4 * par["rod_diameter"] ** 2
-                if cls == "double_rod_cylinder":
-                    ap = ar
-                xx, vv = x[po["rod"]], v[po["rod"]]
-                va = par["dead_volume_cap"] + ap * xx
-                vb = par["dead_volume_rod"] + ar * (par["stroke"] - xx)
-                if va <= 0 or vb <= 0:
-                    raise FloatingPointError("chamber volume not positive")
-                add(vol, po["a"], va)
-                add(vol, po["b"], vb)
-                add(qd, po["a"], -ap * vv)
-                add(qd, po["b"], ar * vv)
-                ql = (p[po["a"]] - p[po["b"]]) / par["leakage_resistance"]
-                add(q, po["a"], -ql)
-                add(q, po["b"], ql)
-                fc = par["coulomb_friction"]
-                fs = par["static_friction"] or fc
-                ffr = par["viscous_damping"] * vv
-                if fc > 0 or fs > 0:
-                    ffr += (fc + (fs - fc) * math.exp(-(vv / par["stribeck_velocity"]) ** 2)) \
-                        * math.tanh(vv / par["friction_smoothing_velocity"])
-                k, d, L = par["end_stop_stiffness"], par["end_stop_damping"], par["stroke"]
-                fst = max(0.0, -k * xx - d * vv) if xx < 0 else \
-                    min(0.0, -k * (xx - L) - d * vv) if xx > L else 0.0
-                add(force, po["rod"], ap * p[po["a"]] - ar * p[po["b"]] - ffr + fst)
-                dy[ix[f"{name}_vol_leak"]] = ql
-            elif cls == "pocv":
-                pl, plo, pp = p[po["line"]], p[po["low"]], p[po["pilot"]]
-                tr, phi = par["transition_pressure"], par["pilot_ratio"]
-                if phi > 0:
-                    lam = _s(((plo - pl) + phi * (pp - plo) - par["cracking_pressure"]) / tr)
-                else:
-                    lc = _s((plo - pl - par["cracking_pressure"]) / tr)
-                    lp = _s((pp - plo - par["pilot_pressure"]) / tr)
-                    lam = 1 - (1 - lc) * (1 - lp)
-                g = par["leak_conductance"] + (par["conductance"] - par["leak_conductance"]) * lam
-                fl = g * (plo - pl)
-                add(q, po["line"], fl)
-                add(q, po["low"], -fl)
-                dy[ix[f"{name}_vol"]] = fl
-            elif cls in ("relief", "check_valve"):
-                dp = p[po["in"]] - p[po["out"]]
-                opening = par["pressure"] if cls == "relief" else par["cracking_pressure"]
-                lam = _s((dp - opening) / par["transition_pressure"])
-                fl = (par["leak_conductance"] + (par["conductance"] - par["leak_conductance"])
-                      * lam) * dp
-                add(q, po["in"], -fl)
-                add(q, po["out"], fl)
-                dy[ix[f"{name}_vol"]] = fl
-            elif cls == "orifice":
-                dp = p[po["a"]] - p[po["b"]]
-                k = par["discharge_coefficient"] * par["area"] * math.sqrt(2 / par["fluid.density"])
-                fl = k * dp / (dp * dp + par["transition_pressure"] ** 2) ** 0.25
-                add(q, po["a"], -fl)
-                add(q, po["b"], fl)
-                dy[ix[f"{name}_vol"]] = fl
-            elif cls == "valve43":
-                sp, sd = y[ix[f"{name}_spool"]], y[ix[f"{name}_spool_rate"]]
-                k = par["rated_flow"] / math.sqrt(par["rated_pressure_drop"])
-                e, tr = par["lap_leakage"], par["transition_pressure"]
-                op, on = (sp + math.hypot(sp, e)) / 2, (-sp + math.hypot(sp, e)) / 2
-
-                pp, pt, pa, pb = (p[po[n]] for n in ("p", "t", "a", "b"))
-                qpa, qbt = _land(k * op, pp - pa, tr), _land(k * op, pb - pt, tr)
-                qpb, qat = _land(k * on, pp - pb, tr), _land(k * on, pa - pt, tr)
-                add(q, po["a"], qpa - qat)
-                add(q, po["b"], qpb - qbt)
-                add(q, po["p"], -(qpa + qpb))
-                add(q, po["t"], qbt + qat)
-                cmd = min(max(s[po["cmd"]], -1.0), 1.0)
-                wn = par["natural_frequency"]
-                dy[ix[f"{name}_spool"]] = sd
-                dy[ix[f"{name}_spool_rate"]] = wn * wn * (cmd - sp) - 2 * par["damping_ratio"] * wn * sd
-        # states that integrate the sums
-        for cls, name, par, po in self.comps:
-            if cls == "volume":
-                n = po["n"]
-                pn, vn = p[n], par["volume"] + vol.get(n, 0.0)
-                qnet = q.get(n, 0.0) + qd.get(n, 0.0)
-                b = _bulk(pn, par)
-                if qnet > 0 and b < 1e-3 * par["fluid.bulk_modulus"]:
-                    b = 1e-3 * par["fluid.bulk_modulus"]
-                below = par["fluid.vapour_pressure"] - (pn + par["fluid.atmospheric_pressure"])
-                dy[ix[f"{name}_p"]] = b / vn * qnet + (below / 1e-4 if below > 0 else 0.0)
-                dy[ix[f"{name}_vol_ref"]] = math.exp(pn / par["fluid.bulk_modulus"]) * q.get(n, 0.0)
-            elif cls == "accumulator":
-                n, beta = po["n"], par["fluid.bulk_modulus"]
-                pn, patm = p[n], par["fluid.atmospheric_pressure"]
-                pa, p0 = pn + patm, par["precharge_pressure"] + patm
-                vg = par["volume"] * (p0 / pa) ** (1 / par["polytropic_index"]) if pa > p0 \
-                    else par["volume"]
-                cap = par["port_volume"] / beta + vol.get(n, 0.0) / beta
-                cap += _s((pn - par["precharge_pressure"]) / par["transition_pressure"]) \
-                    * vg / (par["polytropic_index"] * pa)
-                dy[ix[f"{name}_p"]] = (q.get(n, 0.0) + qd.get(n, 0.0)) / cap
-                dy[ix[f"{name}_vol_in"]] = q.get(n, 0.0)
-            elif cls == "supply":
-                qs = -q.get(po["n"], 0.0)
-                dy[ix[f"{name}_vol"]], dy[ix[f"{name}_energy"]] = qs, qs * par["pressure"]
-            elif cls == "mass":
-                n = po["rod"]
-                dy[ix[f"{name}_x"]] = v[n]
-                dy[ix[f"{name}_v"]] = (force.get(n, 0.0) - s[po["force"]]) / par["mass"]
+        for comp in self.comps:  # nodes defined by states or parameters
+            self._potential(comp, y, p, x, v, s)
+        for comp in self.comps:  # flows, volumes, forces
+            if comp[0] in _VALVES:
+                self._valve_flows(comp, y, dy, p, s, q)
+            else:
+                self._actuator_flows(comp, y, dy, p, x, v, s, q, qd, vol, force)
+        for comp in self.comps:  # states that integrate the sums
+            self._integrate(comp, dy, p, v, s, q, qd, vol, force)
         return dy
+
+    def _potential(self, comp, y, p, x, v, s) -> None:
+        cls, name, par, po = comp
+        ix = self.index
+        if cls in ("volume", "accumulator"):
+            p[po["n"]] = y[ix[f"{name}_p"]]
+        elif cls == "tank":
+            p[po["n"]] = par["pressure"]
+        elif cls == "supply":
+            p[po["n"]] = par["pressure"]
+        elif cls == "mass":
+            x[po["rod"]], v[po["rod"]] = y[ix[f"{name}_x"]], y[ix[f"{name}_v"]]
+        elif cls == "servo":
+            uc = min(max(s[po["in"]], -par["max_speed"]), par["max_speed"])
+            dynamic = par["natural_frequency"] > 0 or par["time_constant"] > 0
+            s[po["out"]] = y[ix[f"{name}_omega"]] if dynamic else uc
+
+    def _actuator_flows(self, comp, y, dy, p, x, v, s, q, qd, vol, force) -> None:
+        cls, name, par, po = comp
+        ix = self.index
+        add = _add
+        if cls == "pump":
+            dp = p[po["a"]] - p[po["b"]]
+            qp = par["volumetric_efficiency"] * par["displacement"] / (2 * math.pi) \
+                * s[po["shaft"]] - par["leakage_coefficient"] * dp
+            add(q, po["a"], qp)
+            add(q, po["b"], -qp)
+            dy[ix[f"{name}_vol"]], dy[ix[f"{name}_vol_abs"]] = qp, abs(qp)
+            dy[ix[f"{name}_energy"]] = qp * dp
+        elif cls == "servo":
+            uc = min(max(s[po["in"]], -par["max_speed"]), par["max_speed"])
+            w = y[ix[f"{name}_omega"]]
+            if par["natural_frequency"] > 0:
+                wn, wd = par["natural_frequency"], y[ix[f"{name}_omega_dot"]]
+                dy[ix[f"{name}_omega"]] = wd
+                dy[ix[f"{name}_omega_dot"]] = wn * wn * (uc - w) - 2 * par["damping_ratio"] * wn * wd
+            elif par["time_constant"] > 0:
+                dy[ix[f"{name}_omega"]] = (uc - w) / par["time_constant"]
+        elif cls in ("cylinder", "double_rod_cylinder"):
+            ap = math.pi / 4 * par["piston_diameter"] ** 2
+            ar = ap - math.pi / 4 * par["rod_diameter"] ** 2
+            if cls == "double_rod_cylinder":
+                ap = ar
+            xx, vv = x[po["rod"]], v[po["rod"]]
+            va = par["dead_volume_cap"] + ap * xx
+            vb = par["dead_volume_rod"] + ar * (par["stroke"] - xx)
+            if va <= 0 or vb <= 0:
+                raise FloatingPointError("chamber volume not positive")
+            add(vol, po["a"], va)
+            add(vol, po["b"], vb)
+            add(qd, po["a"], -ap * vv)
+            add(qd, po["b"], ar * vv)
+            ql = (p[po["a"]] - p[po["b"]]) / par["leakage_resistance"]
+            add(q, po["a"], -ql)
+            add(q, po["b"], ql)
+            fc = par["coulomb_friction"]
+            fs = par["static_friction"] or fc
+            ffr = par["viscous_damping"] * vv
+            if fc > 0 or fs > 0:
+                ffr += (fc + (fs - fc) * math.exp(-(vv / par["stribeck_velocity"]) ** 2)) \
+                    * math.tanh(vv / par["friction_smoothing_velocity"])
+            k, d, L = par["end_stop_stiffness"], par["end_stop_damping"], par["stroke"]
+            fst = max(0.0, -k * xx - d * vv) if xx < 0 else \
+                min(0.0, -k * (xx - L) - d * vv) if xx > L else 0.0
+            add(force, po["rod"], ap * p[po["a"]] - ar * p[po["b"]] - ffr + fst)
+            dy[ix[f"{name}_vol_leak"]] = ql
+
+    def _valve_flows(self, comp, y, dy, p, s, q) -> None:
+        cls, name, par, po = comp
+        ix = self.index
+        add = _add
+        if cls == "pocv":
+            pl, plo, pp = p[po["line"]], p[po["low"]], p[po["pilot"]]
+            tr, phi = par["transition_pressure"], par["pilot_ratio"]
+            if phi > 0:
+                lam = _s(((plo - pl) + phi * (pp - plo) - par["cracking_pressure"]) / tr)
+            else:
+                lc = _s((plo - pl - par["cracking_pressure"]) / tr)
+                lp = _s((pp - plo - par["pilot_pressure"]) / tr)
+                lam = 1 - (1 - lc) * (1 - lp)
+            g = par["leak_conductance"] + (par["conductance"] - par["leak_conductance"]) * lam
+            fl = g * (plo - pl)
+            add(q, po["line"], fl)
+            add(q, po["low"], -fl)
+            dy[ix[f"{name}_vol"]] = fl
+        elif cls in ("relief", "check_valve"):
+            dp = p[po["in"]] - p[po["out"]]
+            opening = par["pressure"] if cls == "relief" else par["cracking_pressure"]
+            lam = _s((dp - opening) / par["transition_pressure"])
+            fl = (par["leak_conductance"] + (par["conductance"] - par["leak_conductance"])
+                  * lam) * dp
+            add(q, po["in"], -fl)
+            add(q, po["out"], fl)
+            dy[ix[f"{name}_vol"]] = fl
+        elif cls == "orifice":
+            dp = p[po["a"]] - p[po["b"]]
+            k = par["discharge_coefficient"] * par["area"] * math.sqrt(2 / par["fluid.density"])
+            fl = k * dp / (dp * dp + par["transition_pressure"] ** 2) ** 0.25
+            add(q, po["a"], -fl)
+            add(q, po["b"], fl)
+            dy[ix[f"{name}_vol"]] = fl
+        elif cls == "valve43":
+            sp, sd = y[ix[f"{name}_spool"]], y[ix[f"{name}_spool_rate"]]
+            k = par["rated_flow"] / math.sqrt(par["rated_pressure_drop"])
+            e, tr = par["lap_leakage"], par["transition_pressure"]
+            op, on = (sp + math.hypot(sp, e)) / 2, (-sp + math.hypot(sp, e)) / 2
+
+            pp, pt, pa, pb = (p[po[n]] for n in ("p", "t", "a", "b"))
+            qpa, qbt = _land(k * op, pp - pa, tr), _land(k * op, pb - pt, tr)
+            qpb, qat = _land(k * on, pp - pb, tr), _land(k * on, pa - pt, tr)
+            add(q, po["a"], qpa - qat)
+            add(q, po["b"], qpb - qbt)
+            add(q, po["p"], -(qpa + qpb))
+            add(q, po["t"], qbt + qat)
+            cmd = min(max(s[po["cmd"]], -1.0), 1.0)
+            wn = par["natural_frequency"]
+            dy[ix[f"{name}_spool"]] = sd
+            dy[ix[f"{name}_spool_rate"]] = wn * wn * (cmd - sp) - 2 * par["damping_ratio"] * wn * sd
+
+    def _integrate(self, comp, dy, p, v, s, q, qd, vol, force) -> None:
+        cls, name, par, po = comp
+        ix = self.index
+        if cls == "volume":
+            n = po["n"]
+            pn, vn = p[n], par["volume"] + vol.get(n, 0.0)
+            qnet = q.get(n, 0.0) + qd.get(n, 0.0)
+            b = _bulk(pn, par)
+            if qnet > 0 and b < 1e-3 * par["fluid.bulk_modulus"]:
+                b = 1e-3 * par["fluid.bulk_modulus"]
+            below = par["fluid.vapour_pressure"] - (pn + par["fluid.atmospheric_pressure"])
+            dy[ix[f"{name}_p"]] = b / vn * qnet + (below / 1e-4 if below > 0 else 0.0)
+            dy[ix[f"{name}_vol_ref"]] = math.exp(pn / par["fluid.bulk_modulus"]) * q.get(n, 0.0)
+        elif cls == "accumulator":
+            n, beta = po["n"], par["fluid.bulk_modulus"]
+            pn, patm = p[n], par["fluid.atmospheric_pressure"]
+            pa, p0 = pn + patm, par["precharge_pressure"] + patm
+            vg = par["volume"] * (p0 / pa) ** (1 / par["polytropic_index"]) if pa > p0 \
+                else par["volume"]
+            cap = par["port_volume"] / beta + vol.get(n, 0.0) / beta
+            cap += _s((pn - par["precharge_pressure"]) / par["transition_pressure"]) \
+                * vg / (par["polytropic_index"] * pa)
+            dy[ix[f"{name}_p"]] = (q.get(n, 0.0) + qd.get(n, 0.0)) / cap
+            dy[ix[f"{name}_vol_in"]] = q.get(n, 0.0)
+        elif cls == "supply":
+            qs = -q.get(po["n"], 0.0)
+            dy[ix[f"{name}_vol"]], dy[ix[f"{name}_energy"]] = qs, qs * par["pressure"]
+        elif cls == "mass":
+            n = po["rod"]
+            dy[ix[f"{name}_x"]] = v[n]
+            dy[ix[f"{name}_v"]] = (force.get(n, 0.0) - s[po["force"]]) / par["mass"]

@@ -81,6 +81,53 @@ def _smoothstep(z: float) -> float:
     return z * z * z * (z * (6.0 * z - 15.0) + 10.0)
 
 
+def _beta(p: dict[str, float], pg: float) -> float:
+    pa = pg + p["fluid.atmospheric_pressure"]
+    b = p["fluid.bulk_modulus"]
+    if p["fluid.air_fraction"] > 0:
+        pc = max(pa, p["fluid.vapour_pressure"])
+        n = p["fluid.polytropic_index"]
+        a = p["fluid.air_fraction"]
+        r = a / (1 - a) * (p["fluid.atmospheric_pressure"] / pc) ** (1 / n)
+        b = b * (1 + r) / (1 + r * b / (n * pc))
+    cav = _smoothstep((pa - p["fluid.vapour_pressure"]) / p["fluid.cavitation_transition"])
+    return b * cav
+
+
+
+def _chamber(p: dict[str, float], pg: float, vol: float, qnet: float) -> float:
+    b = _beta(p, pg)
+    if qnet > 0 and b < 1e-3 * p["fluid.bulk_modulus"]:
+        b = 1e-3 * p["fluid.bulk_modulus"]
+    below = p["fluid.vapour_pressure"] - (pg + p["fluid.atmospheric_pressure"])
+    return b / vol * qnet + (below / 1e-4 if below > 0 else 0.0)
+
+
+
+def _pocv(p: dict[str, float], pt: float, p_line: float, p_pilot: float) -> float:
+    tr = p["pocv.transition_pressure"]
+    phi = p.get("pocv.pilot_ratio", 0.0)
+    if phi > 0:  # opens on (p_low - p_line) + phi (p_pilot - p_low) > p_crack
+        lam = _smoothstep(((pt - p_line) + phi * (p_pilot - pt)
+                           - p["pocv.cracking_pressure"]) / tr)
+    else:  # fixed pilot pressure
+        lam_c = _smoothstep((pt - p_line - p["pocv.cracking_pressure"]) / tr)
+        lam_p = _smoothstep((p_pilot - pt - p["pocv.pilot_pressure"]) / tr)
+        lam = 1 - (1 - lam_c) * (1 - lam_p)
+    g = p["pocv.leak_conductance"] + (p["pocv.conductance"] - p["pocv.leak_conductance"]) * lam
+    return g * (pt - p_line)
+
+
+
+def _relief(p: dict[str, float], pt: float, p_line: float) -> float:
+    if p_line < pt:
+        return p["relief.leak_conductance"] * (p_line - pt)
+    lam = _smoothstep((p_line - pt - p["relief.pressure"]) / p["relief.transition_pressure"])
+    g = p["relief.leak_conductance"] + (p["relief.conductance"]
+                                       - p["relief.leak_conductance"]) * lam
+    return g * (p_line - pt)
+
+
 def python_rhs(p: dict[str, float], t: float, y: np.ndarray, u: float, f_ext: float) -> np.ndarray:
     """docs/model.md transcribed to Python for the ``eha-paper`` circuit,
     independently of the C code (and of its component structure).
@@ -120,53 +167,13 @@ def python_rhs(p: dict[str, float], t: float, y: np.ndarray, u: float, f_ext: fl
     v1 = p["cylinder.dead_volume_cap"] + ap * x
     v2 = p["cylinder.dead_volume_rod"] + ar * (p["cylinder.stroke"] - x)
 
-    def beta(pg: float) -> float:
-        pa = pg + p["fluid.atmospheric_pressure"]
-        b = p["fluid.bulk_modulus"]
-        if p["fluid.air_fraction"] > 0:
-            pc = max(pa, p["fluid.vapour_pressure"])
-            n = p["fluid.polytropic_index"]
-            a = p["fluid.air_fraction"]
-            r = a / (1 - a) * (p["fluid.atmospheric_pressure"] / pc) ** (1 / n)
-            b = b * (1 + r) / (1 + r * b / (n * pc))
-        cav = _smoothstep((pa - p["fluid.vapour_pressure"]) / p["fluid.cavitation_transition"])
-        return b * cav
-
-    def chamber(pg: float, vol: float, qnet: float) -> float:
-        b = beta(pg)
-        if qnet > 0 and b < 1e-3 * p["fluid.bulk_modulus"]:
-            b = 1e-3 * p["fluid.bulk_modulus"]
-        below = p["fluid.vapour_pressure"] - (pg + p["fluid.atmospheric_pressure"])
-        return b / vol * qnet + (below / 1e-4 if below > 0 else 0.0)
-
     pt = p["tank.pressure"]
     qp = p["pump.volumetric_efficiency"] * p["pump.displacement"] / (2 * math.pi) * w \
         - p["pump.leakage_coefficient"] * (p1 - p2)
     qli = (p1 - p2) / p["cylinder.leakage_resistance"]
 
-    def pocv(p_line: float, p_pilot: float) -> float:
-        tr = p["pocv.transition_pressure"]
-        phi = p.get("pocv.pilot_ratio", 0.0)
-        if phi > 0:  # opens on (p_low - p_line) + phi (p_pilot - p_low) > p_crack
-            lam = _smoothstep(((pt - p_line) + phi * (p_pilot - pt)
-                               - p["pocv.cracking_pressure"]) / tr)
-        else:  # fixed pilot pressure
-            lam_c = _smoothstep((pt - p_line - p["pocv.cracking_pressure"]) / tr)
-            lam_p = _smoothstep((p_pilot - pt - p["pocv.pilot_pressure"]) / tr)
-            lam = 1 - (1 - lam_c) * (1 - lam_p)
-        g = p["pocv.leak_conductance"] + (p["pocv.conductance"] - p["pocv.leak_conductance"]) * lam
-        return g * (pt - p_line)
-
-    def relief(p_line: float) -> float:
-        if p_line < pt:
-            return p["relief.leak_conductance"] * (p_line - pt)
-        lam = _smoothstep((p_line - pt - p["relief.pressure"]) / p["relief.transition_pressure"])
-        g = p["relief.leak_conductance"] + (p["relief.conductance"]
-                                           - p["relief.leak_conductance"]) * lam
-        return g * (p_line - pt)
-
-    qc1, qc2 = pocv(p1, p2), pocv(p2, p1)
-    qr1, qr2 = relief(p1), relief(p2)
+    qc1, qc2 = _pocv(p, pt, p1, p2), _pocv(p, pt, p2, p1)
+    qr1, qr2 = _relief(p, pt, p1), _relief(p, pt, p2)
     fc = p["cylinder.coulomb_friction"]
     fs = p["cylinder.static_friction"] or fc
     ffr = p["cylinder.viscous_damping"] * v
@@ -184,8 +191,8 @@ def python_rhs(p: dict[str, float], t: float, y: np.ndarray, u: float, f_ext: fl
     qin2 = -qp + qc2 - qr2 + qli
     dy[0] = v
     dy[1] = acc
-    dy[2] = chamber(p1, v1, qin1 - ap * v)
-    dy[3] = chamber(p2, v2, qin2 + ar * v)
+    dy[2] = _chamber(p, p1, v1, qin1 - ap * v)
+    dy[3] = _chamber(p, p2, v2, qin2 + ar * v)
     dy[6:16] = [qp, abs(qp), qc1, qc2, qr1, qr2, qli, qp * (p1 - p2),
                 math.exp(p1 / p["fluid.bulk_modulus"]) * qin1,
                 math.exp(p2 / p["fluid.bulk_modulus"]) * qin2]

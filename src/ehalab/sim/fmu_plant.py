@@ -124,8 +124,25 @@ class FMUPlant:
         for sig in ("u", "f_ext"):
             if sig in self.map and self.vars[self.map[sig][0]].causality != "input":
                 raise ValueError(f"mapping {sig}={self.map[sig][0]}: not an input of the FMU")
-        # scenario values for same-named (or mapped) FMU parameters
-        self.params: list[tuple[Any, float]] = []
+        self.params = self._parameters(sc, mapping)
+        self.messages: list[str] = []
+        self.unzipdir = tempfile.mkdtemp(prefix="ehalab-fmu-")
+        try:
+            fmpy.extract(str(self.path), self.unzipdir)
+            self._open()
+        except BaseException as exc:  # no unpacked FMU left behind, whatever failed
+            import shutil
+
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            if not isinstance(exc, Exception):
+                raise
+            raise ValueError(f"plant FMU {self.path.name}: could not be instantiated: "
+                             f"{_fmu_reason(exc, self)}") from None
+
+    def _parameters(self, sc: Scenario, mapping: dict) -> list[tuple[Any, float]]:
+        """(FMU variable, value) of every scenario value with a same-named (or mapped) FMU
+        parameter: the ``plant.*`` keys and the solver settings."""
+        params: list[tuple[Any, float]] = []
         v = sc.values
         plant_keys = {f"plant.{k[0]}": k[0] for k in sc.circuit.params}
         sim_keys = {"sim.solver": "solver.method", "sim.step": "solver.step",
@@ -140,20 +157,8 @@ class FMUPlant:
             val = v[key]
             if key == "sim.solver":
                 val = SOLVERS[val]
-            self.params.append((var, val / fac if isinstance(val, float) else val))
-        self.messages: list[str] = []
-        self.unzipdir = tempfile.mkdtemp(prefix="ehalab-fmu-")
-        try:
-            fmpy.extract(str(self.path), self.unzipdir)
-            self._open()
-        except BaseException as exc:  # no unpacked FMU left behind, whatever failed
-            import shutil
-
-            shutil.rmtree(self.unzipdir, ignore_errors=True)
-            if not isinstance(exc, Exception):
-                raise
-            raise ValueError(f"plant FMU {self.path.name}: could not be instantiated: "
-                             f"{_fmu_reason(exc, self)}") from None
+            params.append((var, val / fac if isinstance(val, float) else val))
+        return params
 
     def _log(self, status: int, msg) -> None:
         if isinstance(msg, bytes):
