@@ -54,11 +54,7 @@ def test_no_module_imports_itself_through_others(graph):
             chain = graph.find_shortest_chain(importer=n, imported=m)
             if chain and "ehalab" not in chain:
                 cycles.append(" -> ".join((m, *chain)))
-    # studies/__init__.py (the API) and studies/_cli.py (its subcommands) call each other
-    # inside functions; this goes when studies/__init__.py is split (issue 18, point 4)
-    known = {"ehalab.studies -> ehalab.studies._cli -> ehalab.studies",
-             "ehalab.studies._cli -> ehalab.studies -> ehalab.studies._cli"}
-    assert sorted(set(cycles) - known) == []
+    assert cycles == []
 
 
 def test_a_cycle_would_be_found(graph):

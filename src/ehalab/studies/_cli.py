@@ -82,21 +82,21 @@ def _interruptible(cmd):
 
 @_interruptible
 def _cmd_sweep(a: argparse.Namespace) -> int:
-    from . import sweep
+    from ._sweep import sweep
 
     return _finish(sweep(a.scenario, a.controller, a.vary, **_kw(a)))
 
 
 @_interruptible
 def _cmd_montecarlo(a: argparse.Namespace) -> int:
-    from . import montecarlo
+    from ._sweep import montecarlo
 
     return _finish(montecarlo(a.scenario, a.controller, a.runs, a.dist, seed=a.seed, **_kw(a)))
 
 
 @_interruptible
 def _cmd_tune(a: argparse.Namespace) -> int:
-    from . import tune
+    from ._tune import tune
 
     if a.write_scenario and not a.write_scenario.endswith(".toml"):
         raise ValueError(f"--write-scenario {a.write_scenario!r}: expected a .toml file")
