@@ -105,7 +105,8 @@ def _shape(family: str, band: tuple[float, float], t: np.ndarray, seed: int) -> 
 
 def _inside(sc: Scenario, t: np.ndarray, u: np.ndarray) -> bool:
     """The nominal run keeps the stroke and pressure margins (and does not fail)."""
-    from ..sim.simulate import SimulationError, simulate
+    from ..sim.result import SimulationError
+    from ..sim.simulate import simulate
 
     v = sc.values
     try:
