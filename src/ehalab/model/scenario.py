@@ -192,14 +192,20 @@ class Scenario:
         Where it came from (bundled name or file path).
     raw : dict
         The user-given keys before defaults were filled in.
+    tables : dict
+        Signal prefix -> (times, values) of tables of any length (from ``*.file`` or
+        :meth:`with_table`), SI; the C core points at these arrays.
     """
 
     values: dict[str, Any]
     source: str = ""
     raw: dict[str, Any] = field(default_factory=dict)
+    tables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, repr=False,
+                                                             compare=False)
 
     @classmethod
-    def from_dict(cls, data: dict, source: str = "<dict>") -> Scenario:
+    def from_dict(cls, data: dict, source: str = "<dict>",
+                  tables: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> Scenario:
         """Build and validate a scenario from a nested or flat dict.
 
         Parameters
@@ -208,6 +214,9 @@ class Scenario:
             Nested tables (as read from TOML) or dotted keys.
         source : str
             Label used in messages.
+        tables : dict, optional
+            Signal prefix -> (times, values) of tables of any length held in memory
+            (:meth:`with_table`); a ``*.file`` key replaces its signal's.
         """
         flat = _flatten(data, source=source)
         circ = _circuit_of(flat.get("circuit", DEFAULT_CIRCUIT), source)
@@ -222,6 +231,7 @@ class Scenario:
             vals[key] = convert_value(sch[key], value)
         sc = cls(vals, source, dict(flat))
         sc._circuit = circ
+        sc.tables = dict(tables or {})
         sc._finish()
         return sc
 
@@ -260,7 +270,44 @@ class Scenario:
                                     f"{len(lst) - 1})")
             lst[i] = val
             raw[name] = lst
-        return Scenario.from_dict(raw, self.source)
+        return Scenario.from_dict(raw, self.source, self._memory_tables())
+
+    def _memory_tables(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """The tables held in memory (:meth:`with_table`), not read from a ``*.file`` key."""
+        return {sig: tab for sig, tab in self.tables.items() if not self.values[f"{sig}.file"]}
+
+    def with_table(self, prefix: str, times, values, interp: str = "hold") -> Scenario:
+        """A copy whose ``prefix`` signal is a table of any length (a recorded command or load).
+
+        Parameters
+        ----------
+        prefix : str
+            ``command``, ``load`` or ``reference``.
+        times, values : array_like
+            Increasing sample times [s] and the values in the signal's SI unit.
+        interp : str
+            ``hold`` (zero-order hold, the default for a recording) or ``linear``.
+
+        Returns
+        -------
+        Scenario
+            The copy (``prefix.kind = "table"``, ``prefix.interp`` set).
+        """
+        if prefix not in ("reference", "load", "command"):
+            raise ScenarioError(f"with_table: {prefix!r} is not reference, load or command")
+        from .datafile import DataError, check_table
+
+        t = np.ascontiguousarray(times, dtype=float)
+        v = np.ascontiguousarray(values, dtype=float)
+        try:
+            check_table(prefix, t, v, "with_table")
+        except DataError as exc:
+            raise ScenarioError(str(exc)) from None
+        raw = {k: x for k, x in self.raw.items()
+               if k not in (f"{prefix}.file", f"{prefix}.column", f"{prefix}.times",
+                            f"{prefix}.values")}
+        raw.update({f"{prefix}.kind": "table", f"{prefix}.interp": interp})
+        return Scenario.from_dict(raw, self.source, {**self._memory_tables(), prefix: (t, v)})
 
     def _finish(self) -> None:
         v = self.values
@@ -312,12 +359,19 @@ class Scenario:
         check_start(v)
         for sig in ("reference", "load", "command"):
             kind = v[f"{sig}.kind"]
+            if v[f"{sig}.file"]:
+                from .datafile import DataError, table_from_file
+
+                try:
+                    self.tables[sig] = table_from_file(self, sig)
+                except DataError as exc:
+                    raise ScenarioError(str(exc)) from None
             t, vv = v[f"{sig}.times"], v[f"{sig}.values"]
             for key, lst in ((f"{sig}.times", t), (f"{sig}.values", vv)):
                 if len(lst) > _core.MAXPTS:
                     raise ScenarioError(f"{key} has {len(lst)} entries, the limit is "
                                         f"{_core.MAXPTS}")
-            if kind in ("steps", "table"):
+            if kind in ("steps", "table") and not (kind == "table" and sig in self.tables):
                 if len(t) != len(vv) or not t:
                     raise ScenarioError(
                         f"{sig}.times has {len(t)} entries and {sig}.values {len(vv)}: a {kind} "
@@ -372,7 +426,14 @@ class Scenario:
         """
         v = self.values
         s = _core.Signal()
-        s.kind = _core.SIG_KINDS[v[f"{prefix}.kind"]]
+        kind = v[f"{prefix}.kind"]
+        s.kind = _core.SIG_KINDS[kind]
+        if kind == "table" and v[f"{prefix}.interp"] == "hold":
+            s.kind = _core.SIG_HOLD
+        tab = self.tables.get(prefix) if kind == "table" else None
+        if tab is not None:
+            s.xt, s.xv, s.xn = _core.dptr(tab[0]), _core.dptr(tab[1]), len(tab[0])
+            s._keep = tab  # the arrays live as long as the struct
         s.offset = v[f"{prefix}.offset"]
         s.amplitude = v[f"{prefix}.amplitude"]
         s.frequency = v[f"{prefix}.frequency"]

@@ -77,6 +77,16 @@ def _signal_keys(prefix: str, unit: str, what: str) -> list[Key]:
         Key(f"{prefix}.values", unit, [], None, None,
             f"{what}: values from each switching time on (steps) or at each breakpoint (table)",
             "list"),
+        Key(f"{prefix}.interp", "", "linear", None, None,
+            f"{what}: a table's interpolation: linear | hold (zero-order hold, a recorded "
+            "sampled signal)", "str", ("linear", "hold")),
+        Key(f"{prefix}.file", "", "", None, None,
+            f"{what}: a table of any length from a data file (CSV / Parquet, units from "
+            "its metadata; relative to the scenario file) instead of times/values", "str"),
+        Key(f"{prefix}.column", "", "", None, None,
+            f"{what}: the file's column (a result column name, in SI or with its unit in "
+            "the metadata; default: u for the command, f_ext for the load, x_ref for the "
+            "reference)", "str"),
     ]
 
 
@@ -181,7 +191,9 @@ def reference_markdown() -> str:
            "`plant.initial.position` within the stroke; vapour pressure below tank pressure;",
            "`sim.sample_time` an integer multiple of `sim.step` for `rk4`; `sim.duration` an",
            "integer multiple of `sim.sample_time`; `steps`/`table` signals need as many `times` as `values`,",
-           "strictly increasing (at most 64). The starting state must be one the plant can be in:",
+           "strictly increasing (at most 64 in the file); a `table` of any length comes from a data",
+           "file (`*.file`, `*.column`; `interp = \"hold\"` for a recorded, sampled signal,",
+           "docs/identification.md). The starting state must be one the plant can be in:",
            "with `plant.initial.equilibrium = 1` the load at t = 0 must not need a chamber",
            "pressure above the relief valve's full opening (`plant.relief.pressure` +",
            "`plant.relief.transition_pressure`; the message names the largest load the setting",
