@@ -243,8 +243,12 @@ def load_circuit(name_or_path: str | Path) -> Circuit:
         return _load(str(bundled[s]), s)
     p = Path(s)
     if not p.is_file():
+        import difflib
+
+        near = difflib.get_close_matches(s, list(bundled), n=1)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise CircuitError(f"circuit {s!r}: neither a bundled name ({', '.join(sorted(bundled))})"
-                           " nor an existing file")
+                           f" nor an existing file{hint}")
     st = p.stat()
     return _load_file(str(p.resolve()), st.st_mtime_ns, s)
 
@@ -305,14 +309,17 @@ def _cmd_check(a) -> int:
 
 
 def add_cli(sub) -> None:
-    """Register ``ehalab circuits`` and ``ehalab circuit check FILE``."""
+    """Register ``ehalab circuits`` and ``ehalab circuit check | show | draw``."""
     p = sub.add_parser("circuits", help="list the bundled circuits (or --components: the library)")
     p.add_argument("--components", action="store_true",
                    help="list the component library instead: types, ports")
     p.set_defaults(func=_cmd_circuits)
-    p = sub.add_parser("circuit", help="check a circuit file")
+    p = sub.add_parser("circuit", help="check, show or draw a circuit")
     cs = p.add_subparsers(dest="circuit_command", required=True)
     c = cs.add_parser("check", help="check a circuit file (ports, nodes, types, units) and "
                       "report its size")
     c.add_argument("file", help="circuit TOML file or bundled name")
     c.set_defaults(func=_cmd_check)
+    from .model.drawing import add_circuit_cli
+
+    add_circuit_cli(cs)
