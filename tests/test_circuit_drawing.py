@@ -225,3 +225,22 @@ def test_dot_is_what_lays_it_out(monkeypatch):
     monkeypatch.setattr(drawing.subprocess, "run", broken)
     with pytest.raises(RuntimeError, match="dot failed: syntax error"):
         drawing.draw_circuit("eha-paper")
+
+
+def test_docs_show_every_bundled_circuit_as_drawn_today(tmp_path):
+    """docs/circuits.md shows each bundled circuit's drawing, and the committed file is
+    what ``ehalab circuit draw`` gives now (the same components, nodes and size)."""
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    text = (docs / "circuits.md").read_text()
+    for name in list_circuits():
+        f = docs / "figures" / f"circuit-{name}.svg"
+        assert f"(figures/circuit-{name}.svg)" in text and f.is_file()
+        # (not byte for byte: another Graphviz version may route the lines differently)
+        old, new = (ET.fromstring(t) for t in (f.read_text(),
+                                               drawing.to_svg(drawing.draw_circuit(name))))
+        comps = [{g.get("data-component") for g in r.iter(f"{SVG}g")} for r in (old, new)]
+        texts = [sorted(t.text for t in r.iter(f"{SVG}text")) for r in (old, new)]
+        stale = f"{f.name} is stale: ehalab circuit draw {name} -o docs/figures/{f.name}"
+        assert comps[0] == comps[1] and texts[0] == texts[1], stale
