@@ -123,9 +123,10 @@ def _text(drv, key):
 
 
 def _metric_cells(drv):
+    """metric name -> [its label, the cells' texts]."""
     return drv.execute_script(
-        "return [...document.querySelectorAll('#metrics tbody tr')].map(r => "
-        "[...r.children].map(c => c.textContent))")
+        "return Object.fromEntries([...document.querySelectorAll('#metrics tbody tr')].map(r => "
+        "[r.dataset.metric, [...r.children].map(c => c.textContent)]))")
 
 
 def _close(a, b, rtol=1e-12):
@@ -161,9 +162,15 @@ def test_page_draws_the_scenario_with_the_api_numbers(page):
     assert run["metrics"].keys() == m.keys()
     for k, v in m.items():
         _close(run["metrics"][k], v)
-    cells = {row[0]: row for row in _metric_cells(page)}
+    cells = _metric_cells(page)
     assert set(cells) == set(m)
-    assert float(cells["iae"][2]) == pytest.approx(m["iae"], rel=1e-4)
+    # named for people, in display units (mm, rpm)
+    assert cells["iae"][0] == "IAE [mm·s]" and cells["max_abs_error"][0] == "max |e| [mm]"
+    assert cells["total_variation_u"][0] == "TV(u) [rpm]"
+    assert float(cells["iae"][1]) == pytest.approx(1e3 * m["iae"], rel=1e-3)
+    assert float(cells["max_abs_error"][1]) == pytest.approx(1e3 * m["max_abs_error"], rel=1e-3)
+    assert float(cells["total_variation_u"][1]) == pytest.approx(
+        m["total_variation_u"] * 60 / (2 * np.pi), rel=1e-3)
     # every afsmc gain of the schema has a field (forms built from the schema)
     keys = {k for k in ehalab.scenario.schema() if k.startswith("controller.afsmc.")}
     shown = set(page.execute_script("return [...document.querySelectorAll('.field')]"
@@ -292,7 +299,7 @@ def test_pin_compare_and_robustness_band(page):
     assert last["controllers"] == ["afsmc", "asmc"]
     head = page.execute_script("return [...document.querySelectorAll('#metrics th')]"
                                ".map(t => t.textContent)")
-    assert head[2:5] == ["afsmc", "asmc", "pinned afsmc"]
+    assert head[1:4] == ["afsmc", "asmc", "pinned afsmc"]
     sc = ehalab.load_scenario("case3-sine", {k: v for k, v in last["set"].items()})
     other = ehalab.simulate(sc, "asmc")
     _close(last["runs"][1]["series"]["x"], other["x"])
@@ -362,3 +369,157 @@ def test_switching_scenario_rebuilds_the_forms(page):
     Select(page.find_element(By.ID, "scenario")).select_by_value("case3-sine")
     _settled(page, *before)
     assert _last(page)["controllers"] == ["afsmc"]
+
+
+# ---------------------------------------------------------------------------
+# issue 24: grouped keys with search, engineering units, widgets, the circuit drawing
+def _visible_keys(drv):
+    return drv.execute_script(
+        "return [...document.querySelectorAll('#forms .field')].filter(f => !f.hidden && "
+        "!f.closest('details').hidden).map(f => f.dataset.key)")
+
+
+def test_groups_search_and_widgets(page):
+    groups = page.execute_script(
+        "return [...document.querySelectorAll('#forms details')].map(d => "
+        "[d.dataset.group, d.querySelector('.gtitle').textContent])")
+    titles = dict(groups)
+    assert titles["controller.afsmc"] == "AFSMC gains"
+    assert titles["plant.pocv"].startswith("pocv1, pocv2 (pilot-operated check valve")
+    # every group's keys are under it, none elsewhere
+    for g, _ in groups:
+        keys = page.execute_script(
+            "return [...document.querySelector(`#forms details[data-group='${arguments[0]}']`)"
+            ".querySelectorAll('.field')].map(f => f.dataset.key)", g)
+        assert keys and all(k.startswith(g + ".") or "." not in g for k in keys), g
+    # full labels: nothing cut off (the label's text fits its box)
+    cut = page.execute_script(
+        "return [...document.querySelectorAll('#forms details[open] .field label')]"
+        ".filter(l => l.scrollWidth > l.clientWidth + 1).map(l => l.textContent)")
+    assert cut == []
+    search = page.find_element(By.ID, "search")
+    search.send_keys("bulk modulus")
+    meta = page.execute_script("return window.studio.meta.keys.map(k => [k.key, k.label, k.doc])")
+    shown = set(page.execute_script("return [...document.querySelectorAll('#forms .field')]"
+                                    ".map(f => f.dataset.key)"))
+    want = [k for k, lab, doc in meta if k in shown
+            and all(w in f"{k} {lab} {doc}".lower() for w in ("bulk", "modulus"))]
+    assert "plant.fluid.bulk_modulus" in want and len(want) < 6
+    assert sorted(_visible_keys(page)) == sorted(want)
+    assert page.execute_script(
+        "return document.querySelector('#forms details[data-group=\"plant.fluid\"]').open")
+    assert page.find_element(By.ID, "search-count").text == f"{len(want)} keys"
+    search.clear()
+    search.send_keys("saturation")  # words of the descriptions match too
+    vis = _visible_keys(page)
+    assert "controller.afsmc.freeze_on_saturation" in vis and len(vis) < 10
+    page.execute_script("const s = document.getElementById('search'); s.value = '';"
+                        "s.dispatchEvent(new Event('input'))")
+    assert len(_visible_keys(page)) > 60
+    # widgets: a 0/1 flag is a switch, an integer a stepper, a text with choices a menu
+    row = '.field[data-key="controller.afsmc.freeze_on_saturation"]'
+    box = page.find_element(By.CSS_SELECTOR, f"{row} input[type=checkbox]")
+    assert box.is_selected() and not page.find_elements(By.CSS_SELECTOR, f"{row} input[type=range]")
+    before = _counts(page)
+    page.find_element(By.CSS_SELECTOR, f"{row} .switch span").click()
+    _settled(page, *before)
+    assert _last(page)["set"]["controller.afsmc.freeze_on_saturation"] == 0
+    assert page.execute_script(
+        "return window.studio.last.values['controller.afsmc.freeze_on_saturation']") == 0
+    before = _counts(page)
+    page.find_element(By.CSS_SELECTOR, f"{row} .switch span").click()
+    _settled(page, *before)
+    assert _last(page)["set"]["controller.afsmc.freeze_on_saturation"] == 1
+    page.find_element(By.CSS_SELECTOR, '[data-group="sim"] > summary').click()
+    step = page.find_element(By.CSS_SELECTOR, '.field[data-key="sim.max_steps"] input')
+    assert step.get_attribute("type") == "number" and step.get_attribute("step") == "1"
+    assert page.find_elements(By.CSS_SELECTOR, '.field[data-key="sim.solver"] select')
+
+
+def test_engineering_units_round_trip(page, tmp_path):
+    key = "plant.pocv.pilot_pressure"
+    page.find_element(By.CSS_SELECTOR, '[data-group="plant.pocv"] > summary').click()
+    unit = page.find_element(By.CSS_SELECTOR, f'.field[data-key="{key}"] .unit').text
+    assert unit == "bar"
+    si = page.execute_script("return window.studio.state.values[arguments[0]]", key)
+    assert float(_text(page, key).get_attribute("value")) == pytest.approx(si / 1e5)
+    # the SI-shown keys of the complaint, now in engineering units
+    shown = page.execute_script(
+        "return Object.fromEntries(window.studio.meta.keys.map(k => [k.key, k.dlabel]))")
+    assert shown["plant.cylinder.stroke"] == "mm" and shown["plant.fluid.bulk_modulus"] == "GPa"
+    assert shown["plant.pump.displacement"] == "cm³/rev"
+    assert shown["controller.pid.kp"] == "rpm/mm" and shown["plant.servo.max_speed"] == "rpm"
+    assert shown["controller.afsmc.observer_bandwidth"] == "rad/s"  # a frequency, not a speed
+    for typed, want, field_text in [("3 bar", 3e5, "3"), ("2.5", 2.5e5, "2.5"),
+                                    ("0.4 MPa", 4e5, "4")]:
+        before = _counts(page)
+        box = _text(page, key)
+        box.clear()
+        box.send_keys(typed, Keys.ENTER)
+        _settled(page, *before)
+        assert page.execute_script("return window.studio.error") is None
+        assert page.execute_script("return window.studio.last.values[arguments[0]]", key) \
+            == pytest.approx(want, rel=1e-12)
+        assert _text(page, key).get_attribute("value") == field_text
+    before = _counts(page)
+    box = _text(page, key)
+    box.clear()
+    box.send_keys("3 bar", Keys.ENTER)
+    _settled(page, *before)
+    page.execute_script("window.studio.exports.toml = null")
+    page.find_element(By.CSS_SELECTOR, '[data-export="toml"]').click()
+    text = _wait(page, "const e = window.studio.exports.toml; return e && e.text")
+    assert '"3 bar"' in text
+    toml = tmp_path / "units.toml"
+    toml.write_text(text)
+    assert ehalab.load_scenario(toml)[key] == 3e5
+    # a slider in display units: its window is the SI window over the factor (bar)
+    sl = page.execute_script(
+        "const r = document.querySelector(`.field[data-key='plant.load.mass'] input[type=range]`);"
+        "return r && r.slider")
+    assert sl is not None
+    st = page.execute_script("return window.studio.state.sliders['plant.cylinder.stroke']")
+    r = page.execute_script(
+        "return document.querySelector(`.field[data-key='plant.cylinder.stroke'] "
+        "input[type=range]`).slider")
+    assert r["lo"] == pytest.approx(st["lo"] * 1e3) and r["hi"] == pytest.approx(st["hi"] * 1e3)
+
+
+def test_circuit_drawing_beside_the_plots_opens_a_component(page):
+    comps = page.execute_script(
+        "return [...document.querySelectorAll('#drawing g.comp')].map(g => g.dataset.component)")
+    net = [ln.split()[2] for ln in ehalab.load_scenario("case3-sine").circuit.netlist.splitlines()
+           if ln.startswith("comp ")]
+    assert set(net) <= set(comps)
+    # beside the plots: the drawing's box is right of the metrics and above the charts
+    fig = page.find_element(By.ID, "circuit-view").rect
+    charts = page.find_element(By.ID, "charts").rect
+    assert fig["width"] > 300 and fig["y"] + fig["height"] <= charts["y"] + 1
+    page.execute_script("document.querySelector('#forms details[data-group=\"plant.pump\"]')"
+                        ".open = false")
+    page.find_element(By.CSS_SELECTOR, '#drawing g.comp[data-component="pump"]').click()
+    assert page.execute_script("return window.studio.opened") == {
+        "component": "pump", "groups": ["plant.pump"]}
+    det = page.find_element(By.CSS_SELECTOR, '#forms details[data-group="plant.pump"]')
+    assert det.get_attribute("open") is not None
+    top, height = page.execute_script("return [arguments[0].getBoundingClientRect().top, "
+                                      "window.innerHeight]", det)
+    assert 40 <= top < height - 100  # scrolled into view, in the key panel only
+    assert page.execute_script("return window.scrollY") == 0
+    page.find_element(By.CSS_SELECTOR, '#drawing g.comp[data-component="line1"]').click()
+    assert page.execute_script("return window.studio.opened.groups") == ["plant.line1",
+                                                                          "plant.initial"]
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    assert page.save_screenshot(str(ARTIFACTS / "studio-circuit.png"))
+    # another circuit: its own drawing
+    before = _counts(page)
+    Select(page.find_element(By.ID, "scenario")).select_by_value("valve-cylinder-step")
+    _settled(page, *before)
+    comps = page.execute_script(
+        "return [...document.querySelectorAll('#drawing g.comp')].map(g => g.dataset.component)")
+    assert "valve" in comps and "pump" not in comps
+    cells = _metric_cells(page)
+    assert cells["total_variation_u"][0] == "TV(u) [-]"  # the spool command's own unit
+    before = _counts(page)
+    Select(page.find_element(By.ID, "scenario")).select_by_value("case3-sine")
+    _settled(page, *before)

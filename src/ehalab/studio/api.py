@@ -32,11 +32,12 @@ from ..scenario import (
     load_scenario,
     schema,
 )
+from . import display
 
 __all__ = ["Limits", "Request", "StudioError", "Catalogue", "form_schema", "scenario_state",
            "parse_request", "run_one", "run_payload", "robustness", "robustness_payload",
            "scenario_toml", "run_file", "figure_file", "metric_units", "default_dists", "f64",
-           "SERIES", "PANELS", "MENU_KEYS", "panels"]
+           "SERIES", "PANELS", "MENU_KEYS", "panels", "page_view"]
 
 #: output columns sent to the page when the run has them (SI units, see :func:`f64`);
 #: drawn in mm, bar, rpm
@@ -231,10 +232,35 @@ def form_schema(sc: Scenario | None = None) -> dict[str, Any]:
         if k.key in MENU_KEYS:
             continue
         d = k.default if not isinstance(k.default, float) or math.isfinite(k.default) else None
-        keys.append({"key": k.key, "group": _group(k.key), "unit": k.unit, "default": d,
+        g = _group(k.key)
+        keys.append({"key": k.key, "group": g, "unit": k.unit, "default": d,
                      "lo": k.lo, "hi": k.hi, "kind": k.kind, "choices": list(k.choices),
-                     "doc": k.doc})
+                     "doc": k.doc, **display.key_meta(k, g)})
     return {"keys": keys, "controllers": list(BUILTIN_CONTROLLERS)}
+
+
+def page_view(sc: Scenario, keys: list[dict]) -> dict[str, Any]:
+    """What the page shows around the forms of ``sc``: the groups' titles, the circuit's
+    drawing (SVG, or None and why), which groups each drawn component opens, and the
+    metrics' human names in display units (the circuit's command unit for TV(u)).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (its circuit).
+    keys : list of dict
+        :func:`form_schema`'s keys.
+
+    Returns
+    -------
+    dict
+        ``titles``, ``drawing``, ``drawing_note``, ``comp_groups``, ``metric_display``.
+    """
+    groups = list(dict.fromkeys(k["group"] for k in keys))
+    svg, note = display.drawing(sc.circuit)
+    return {"titles": display.group_titles(sc.circuit, groups), "drawing": svg,
+            "drawing_note": note, "comp_groups": display.component_groups(sc.circuit, set(groups)),
+            "metric_display": display.metric_display(sc.circuit.command[0])}
 
 
 def scenario_state(sc: Scenario) -> dict[str, Any]:

@@ -271,8 +271,9 @@ async def _scenario(request: Request) -> Response:
         sc = api.parse_request(body, st.catalogue, st.limits).scenario
     except api.StudioError as exc:
         return _error(str(exc), exc.status, exc.key)
+    keys = api.form_schema(sc)["keys"]
     return JSONResponse({**api.scenario_state(sc), "dists": api.default_dists(sc),
-                         "keys": api.form_schema(sc)["keys"]})
+                         "keys": keys, **api.page_view(sc, keys)})
 
 
 def create_app(studio: Studio) -> Starlette:

@@ -146,14 +146,6 @@ function fmt(v) {
 }
 
 const NUMBER = /^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/;
-function parseValue(k, text) {
-  text = text.trim();
-  const one = (s) => (NUMBER.test(s.trim()) ? Number(s) : s.trim());
-  if (k.kind === "list") return text === "" ? [] : text.split(",").map(one);
-  if (k.kind === "str") return text;
-  return one(text);
-}
-
 function toPos(sl, v) {
   if (!sl.log) return 1000 * (v - sl.lo) / (sl.hi - sl.lo);
   if (sl.lo > 0) return 1000 * Math.log(v / sl.lo) / Math.log(sl.hi / sl.lo);
@@ -184,56 +176,130 @@ function groupRank(g) {
 
 const OPEN = (g) => groupRank(g) <= 1 || ["plant.load", "plant.pump", "plant.fluid"].includes(g);
 
+// ---------------------------------------------------------------- units
+// the page shows every value in its key's display unit (mm, bar, rpm, L/min, GPa...):
+// value_si / factor; a plain number typed there is sent as "NUMBER UNIT" (the schema
+// converts it as ehalab run --set does), any quantity string as typed
+const disp = (k, v) => (typeof v === "number" && k.factor !== 1 ? v / k.factor : v);
+
+function dispText(k, v) {
+  if (Array.isArray(v)) return v.map((x) => dispText(k, x)).join(", ");
+  return fmt(disp(k, v));
+}
+
+function withUnit(k, s) {
+  s = s.trim();
+  if (!NUMBER.test(s)) return s;          // a quantity string: as typed ("3 bar", "0.3 MPa")
+  return k.factor === 1 ? Number(s) : `${s} ${k.dunit}`;
+}
+
+function parseTyped(k, text) {
+  text = text.trim();
+  if (k.kind === "list") return text === "" ? [] : text.split(",").map((e) => withUnit(k, e));
+  if (k.kind === "str") return text;
+  return withUnit(k, text);
+}
+
+function dispSlider(k, sl) {
+  if (!sl || k.factor === 1) return sl;
+  return { lo: sl.lo / k.factor, hi: sl.hi / k.factor, log: sl.log };
+}
+
+function tooltip(k) {
+  const u = k.dlabel ? ` [${k.dlabel}]` : "";
+  const rng = k.choices.length ? `one of ${k.choices.join(" | ")}`
+    : k.lo !== null && k.lo !== undefined ? `range ${dispText(k, k.lo)} ... ${dispText(k, k.hi)}${u}` : "";
+  const si = k.unit && k.dunit !== k.unit ? `\nSI unit: ${k.unit} (any unit is accepted: type "3 bar")` : "";
+  return `${k.key}${u}\n${k.doc}${rng ? "\n" + rng : ""}${si}`;
+}
+
 function field(k, value, slider) {
   const row = document.createElement("div");
-  row.className = "field";
+  row.className = `field w-${k.widget}`;
   row.dataset.key = k.key;
+  row.dataset.search = `${k.key} ${k.label} ${k.doc}`.toLowerCase();
   if (k.key in S.set) row.classList.add("changed");
-  const short = k.key.slice(k.group.length + 1) || k.key;
-  const rng = k.choices.length ? k.choices.join(" | ")
-    : k.lo !== null ? `[${fmt(k.lo)}, ${fmt(k.hi)}]` : "";
-  row.title = `${k.key} [${k.unit || "-"}] ${rng}\n${k.doc}`;
+  row.title = tooltip(k);
   const lab = document.createElement("label"), unit = document.createElement("span");
+  const id = `f-${k.key}`;
+  lab.htmlFor = id;
+  lab.textContent = k.label;
   unit.className = "unit";
-  unit.textContent = k.unit ? `[${k.unit}]` : "";
-  lab.append(`${short} `, unit);
+  unit.textContent = k.dlabel || "";
   row.appendChild(lab);
   const set = (v) => {
     S.set[k.key] = v;
     row.classList.add("changed");
     changed();
   };
-  if (k.kind === "str" && k.choices.length) {
+  const ctl = document.createElement("span");
+  ctl.className = "ctl";
+  row.appendChild(ctl);
+  if (k.widget === "menu") {
     const sel = document.createElement("select");
+    sel.id = id;
     for (const c of k.choices) sel.add(new Option(c, c));
     sel.value = value;
     sel.addEventListener("change", () => set(sel.value));
-    row.classList.add("wide");
-    row.appendChild(sel);
+    ctl.appendChild(sel);
+    return row;
+  }
+  if (k.widget === "switch") {
+    const sw = document.createElement("label"), box = document.createElement("input");
+    sw.className = "switch";
+    box.type = "checkbox";
+    box.id = id;
+    box.checked = value === 1;
+    box.setAttribute("aria-label", k.key);
+    box.addEventListener("change", () => set(box.checked ? 1 : 0));
+    const knob = document.createElement("span");
+    sw.append(box, knob);
+    ctl.appendChild(sw);
     return row;
   }
   const text = document.createElement("input");
-  text.type = "text";
-  text.value = fmt(value);
+  text.type = k.widget === "stepper" ? "number" : "text";
+  if (k.widget === "stepper") {
+    text.step = 1;
+    if (k.lo !== null) text.min = k.lo;
+    if (k.hi !== null && k.hi < 1e15) text.max = k.hi;
+  }
+  text.id = id;
+  text.value = dispText(k, value);
   text.setAttribute("aria-label", k.key);
-  if (slider) {
+  text.addEventListener("change", () => {
+    text.dataset.sent = text.value;  // shown again in the display unit once it has run
+    set(k.widget === "stepper" && NUMBER.test(text.value) ? Number(text.value)
+      : parseTyped(k, text.value));
+  });
+  ctl.append(text, unit);
+  if (k.widget === "number" && slider) {
     const r = document.createElement("input");
     r.type = "range"; r.min = 0; r.max = 1000; r.step = 1;
     r.setAttribute("aria-label", `${k.key} slider`);
-    r.slider = slider;
-    r.value = toPos(slider, value);
+    r.slider = dispSlider(k, slider);
+    r.value = toPos(r.slider, disp(k, value));
     r.addEventListener("input", () => {
       const v = fromPos(r.slider, Number(r.value));
       text.value = fmt(v);
-      set(v);
+      set(k.factor === 1 ? v : `${v} ${k.dunit}`);
     });
     row.appendChild(r);
   } else {
     row.classList.add("wide");
   }
-  text.addEventListener("change", () => set(parseValue(k, text.value)));
-  row.appendChild(text);
   return row;
+}
+
+function groupTitle(g, n) {
+  const sum = document.createElement("summary"), t = document.createElement("span");
+  const small = document.createElement("span");
+  t.className = "gtitle";
+  t.textContent = (S.state.titles && S.state.titles[g]) || g;
+  small.className = "gkey";
+  small.textContent = `${g} · ${n}`;
+  sum.append(t, small);
+  return sum;
 }
 
 function buildForms() {
@@ -254,13 +320,82 @@ function buildForms() {
     const det = document.createElement("details");
     det.dataset.group = g;
     det.open = had ? open.has(g) || g.startsWith("controller.") : OPEN(g);
-    const sum = document.createElement("summary");
-    sum.textContent = g;
-    det.appendChild(sum);
+    det.appendChild(groupTitle(g, groups.get(g).length));
     for (const k of groups.get(g)) {
       det.appendChild(field(k, S.state.values[k.key], S.state.sliders[k.key]));
     }
     root.appendChild(det);
+  }
+  filterForms();
+}
+
+// the search box: only the keys whose name, label or description contain every word;
+// their groups opened (and given back their own state when the box is cleared)
+function filterForms() {
+  const q = $("#search").value.trim().toLowerCase();
+  const words = q.split(/\s+/).filter((w) => w);
+  let shown = 0;
+  for (const det of document.querySelectorAll("#forms details")) {
+    let hits = 0;
+    for (const row of det.querySelectorAll(".field")) {
+      const ok = words.every((w) => row.dataset.search.includes(w));
+      row.hidden = !ok;
+      hits += ok;
+    }
+    shown += hits;
+    det.hidden = hits === 0;
+    if (words.length) {
+      if (det.dataset.wasOpen === undefined) det.dataset.wasOpen = det.open ? "1" : "";
+      det.open = hits > 0;
+    } else if (det.dataset.wasOpen !== undefined) {
+      det.open = det.dataset.wasOpen === "1";
+      delete det.dataset.wasOpen;
+    }
+  }
+  $("#search-count").textContent = words.length ? `${shown} keys` : "";
+}
+
+// a click on a component of the circuit drawing opens its parameters
+function openComponent(name) {
+  const groups = (S.state.comp_groups || {})[name] || [];
+  S.opened = { component: name, groups };
+  document.querySelectorAll("#drawing g.comp.picked").forEach((g) => g.classList.remove("picked"));
+  const g = document.querySelector(`#drawing g.comp[data-component="${CSS.escape(name)}"]`);
+  if (g) g.classList.add("picked");
+  if (!groups.length) {
+    $("#drawing-note").textContent = `${name}: no parameters of its own (it uses the shared ones)`;
+    return;
+  }
+  $("#search").value = "";
+  filterForms();
+  let first = null;
+  for (const grp of groups) {
+    const det = document.querySelector(`#forms details[data-group="${CSS.escape(grp)}"]`);
+    if (!det) continue;
+    det.open = true;
+    det.classList.add("flash");
+    setTimeout(() => det.classList.remove("flash"), 1500);
+    first = first || det;
+  }
+  if (first) {  // scroll the key panel only (not the page)
+    const aside = first.closest("aside"), bar = aside.querySelector(".search");
+    aside.scrollTop += first.getBoundingClientRect().top - aside.getBoundingClientRect().top
+      - bar.offsetHeight;
+  }
+  $("#drawing-note").textContent = `${name}: ${groups.join(", ")}`;
+}
+
+function drawCircuit() {
+  const box = $("#drawing");
+  if (!S.state.drawing) {
+    box.innerHTML = "";
+    $("#drawing-note").textContent = S.state.drawing_note || "";
+    return;
+  }
+  box.innerHTML = S.state.drawing;  // SVG made by ehalab from the circuit (no script in it)
+  $("#drawing-note").textContent = "click a component to open its parameters";
+  for (const g of box.querySelectorAll("g.comp")) {
+    g.addEventListener("click", () => openComponent(g.dataset.component));
   }
 }
 
@@ -269,11 +404,13 @@ function buildForms() {
 function updateFields(j, sent) {
   S.state.values = j.values;
   for (const row of document.querySelectorAll(".field")) {
-    const key = row.dataset.key, v = j.values[key];
+    const key = row.dataset.key;
+    let v = j.values[key];
     if (key in S.set && S.set[key] !== sent[key]) continue;
-    const text = row.querySelector("input[type=text]"), sel = row.querySelector("select");
+    const text = row.querySelector("input[type=text], input[type=number]");
+    const sel = row.querySelector("select");
     const r = row.querySelector("input[type=range]");
-    const typing = document.activeElement === text && text.value.trim() !== String(S.set[key]);
+    const typing = text && document.activeElement === text && text.value !== text.dataset.sent;
     if (text && !r && j.sliders[key] && !typing) {
       // a value typed where there was no scale (0 on a wide range): now it has a slider
       row.replaceWith(field(S.meta.keys.find((k) => k.key === key), v, j.sliders[key]));
@@ -281,9 +418,17 @@ function updateFields(j, sent) {
     }
     // write only what differs: every DOM write costs layout at the next frame
     if (sel && document.activeElement !== sel && sel.value !== v) sel.value = v;
-    if (text && document.activeElement !== text && text.value !== fmt(v)) text.value = fmt(v);
+    const k = S.meta.keys.find((q) => q.key === key);
+    const box = row.querySelector("input[type=checkbox]");
+    if (box && document.activeElement !== box && box.checked !== (v === 1)) box.checked = v === 1;
+    const editing = document.activeElement === text && text.value !== text.dataset.sent;
+    if (text && !editing && text.value !== dispText(k, v)) {
+      text.value = dispText(k, v);
+      text.dataset.sent = text.value;
+    }
     if (r && document.activeElement !== r && typeof v === "number") {
-      const sl = j.sliders[key];
+      const sl = dispSlider(k, j.sliders[key]);
+      v = disp(k, v);
       if (sl && (v < r.slider.lo || v > r.slider.hi)) r.slider = sl;
       const p = toPos(r.slider, v);  // a value outside the window (0 on a log one) pins an end
       const pos = String(Number.isNaN(p) ? 0 : Math.round(Math.min(1000, Math.max(0, p))));
@@ -388,7 +533,8 @@ function draw() {
 }
 
 function metricText(v) {
-  return v === null || v === undefined ? "–" : Number(v).toPrecision(5);
+  if (v === null || v === undefined) return "–";
+  return Number.isInteger(v) && Math.abs(v) < 1e9 ? String(v) : Number(v).toPrecision(4);
 }
 
 function drawMetrics() {
@@ -396,11 +542,15 @@ function drawMetrics() {
   const names = [];
   for (const [, m] of cols) for (const k of Object.keys(m)) if (!names.includes(k)) names.push(k);
   const mc = S.band ? S.band.metrics : null;
-  const head = ["metric", "unit", ...cols.map(([l]) => l)];
+  const head = ["metric", ...cols.map(([l]) => l)];
   if (mc) head.push(`MC mean (${S.band.controller})`, "MC 95 %");
+  const md = S.state.metric_display || {};
   const rows = names.map((n) => {
-    const cells = [n, S.meta.metric_units[n] || "", ...cols.map(([, m]) => metricText(m[n]))];
-    if (mc) cells.push(metricText(mc[n] && mc[n].mean), metricText(mc[n] && mc[n].p95));
+    const d = md[n] || { label: `${n}${S.meta.metric_units[n] ? ` [${S.meta.metric_units[n]}]` : ""}`,
+                         scale: 1 };
+    const sc = (v) => (v === null || v === undefined ? v : v * d.scale);
+    const cells = [d.label, ...cols.map(([, m]) => metricText(sc(m[n])))];
+    if (mc) cells.push(metricText(sc(mc[n] && mc[n].mean)), metricText(sc(mc[n] && mc[n].p95)));
     return cells;
   });
   const table = $("#metrics"), shape = head.join("|") + "#" + names.join("|");
@@ -437,6 +587,7 @@ async function loadScenario(name) {
   $("#mc-dists").value = S.state.dists.join("\n");
   $("#forms").innerHTML = "";
   buildForms();
+  drawCircuit();
   if (other) $("#ctrl-b").title = `the scenario compares with ${other}`;
   changed();
 }
@@ -460,6 +611,7 @@ async function loadCircuit(circuit) {
   $("#mc-dists").value = st.dists.join("\n");
   $("#forms").innerHTML = "";
   buildForms();
+  drawCircuit();
   changed();
 }
 
@@ -550,6 +702,7 @@ async function main() {
     b.addEventListener("click", () => exportAs(b.dataset.export));
   }
   $("#mc-run").addEventListener("click", robustness);
+  $("#search").addEventListener("input", filterForms);
   window.addEventListener("resize", () => {
     const size = chartSize();
     for (const c of S.charts) if (c) c.plot.setSize(size);
