@@ -132,6 +132,10 @@ def test_plot_errors(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sys, "platform", "linux")
     assert main(["plot", str(run)]) == 2
     assert "-o FIG.png" in capsys.readouterr().err
+    # run --plot names its own option (run's -o is the data file), before any run
+    assert main(["run", "case1-step-100kg", "--plot"]) == 2
+    err = capsys.readouterr()
+    assert "--plot FIG.png" in err.err and "samples computed" not in err.out
 
 
 def test_run_plot_to_file(tmp_path, capsys):
@@ -313,6 +317,9 @@ def test_tune_prints_user_units_and_writes_the_best_scenario(tmp_path, capsys):
     out = capsys.readouterr().out
     line = next(x for x in out.splitlines() if x.startswith("best "))
     import re
+
+    assert re.match(r"best itae = [\d.e+-]+ m\*s\*\*2 at ", line)  # the objective's unit
+    assert re.search(r"itae = [\d.e+-]+ m\*s\*\*2\)", best.read_text())
 
     m = re.search(r"controller\.pid\.kp = ([\d.e+-]+) rpm/mm \(([\d.e+-]+) rad/s/m\)", line)
     assert m, line

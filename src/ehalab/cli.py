@@ -9,7 +9,50 @@ import contextlib
 import os
 import sys
 
-__all__ = ["main"]
+__all__ = ["main", "check_controller_keys"]
+
+
+def check_controller_keys(specs: list[str], controller: str | None, scenario,
+                          option: str = "--set") -> None:
+    """Refuse ``--set controller.pid.kp=...`` on a run of another controller (it would
+    change nothing, silently).
+
+    Parameters
+    ----------
+    specs : list of str
+        ``KEY=VALUE`` (or ``KEY=RANGE``) texts of the command line.
+    controller : str or None
+        The controller run (None: the scenario's ``default_controller``).
+    scenario : ehalab.Scenario
+        The base scenario.
+    option : str
+        How the texts were given, for the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the key, the controller it belongs to and the one run.
+    """
+    from .scenario import BUILTIN_CONTROLLERS
+
+    run = controller or scenario["default_controller"]
+    if run not in BUILTIN_CONTROLLERS:  # a Python controller reads no controller.* key
+        return
+    for spec in specs:
+        key = spec.split("=", 1)[0].strip()
+        parts = key.split(".")
+        if len(parts) > 2 and parts[0] == "controller" and parts[1] != run:
+            raise ValueError(f"{option} {key}: the run uses the {run} controller, so a "
+                             f"controller.{parts[1]}.* key changes nothing; set "
+                             f"controller.{run}.{parts[2]} or run -c {parts[1]}")
+
+
+def _no_window(a: argparse.Namespace, option: str) -> None:
+    from .runplot import has_display
+
+    if not has_display():  # before the run: say so now, not after it
+        raise ValueError("no display to open a window on (DISPLAY is not set): write the "
+                         f"plot to a file with {option} FIG.png (or .pdf, .svg)")
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
@@ -18,7 +61,10 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
     if a.output:  # before any work: an unwritable -o must not cost a run
         check_output_path(a.output)
+    if a.plot == "":
+        _no_window(a, "--plot")
     sc = load_scenario(a.scenario, a.set)
+    check_controller_keys(a.set, a.controller, sc)
     try:
         if a.plant_fmu:
             bad = [m for m in (a.map or []) if "=" not in m]
@@ -70,6 +116,8 @@ def _cmd_plot(a: argparse.Namespace) -> int:
 
     if a.output:
         check_figure_path(a.output)
+    else:
+        _no_window(a, "-o")
     data, units, title = read_run(a.run)
     _plot_out(data, _signals(a.signals), a.output, title or a.run, units)
     return 0
@@ -102,7 +150,9 @@ def _cmd_keys(a: argparse.Namespace) -> int:
     if not keys:
         import difflib
 
-        near = difflib.get_close_matches(a.prefix, list(schema(a.circuit)), n=3)
+        names = list(schema(a.circuit))
+        groups = {".".join(k.split(".")[:n]) for k in names for n in (1, 2, 3)}
+        near = difflib.get_close_matches(a.prefix, sorted(groups | set(names)), n=3)
         hint = f" (did you mean {', '.join(near)}?)" if near else ""
         raise ValueError(f"no scenario key starts with {a.prefix!r}{hint}; `ehalab keys` lists "
                          "them all")
@@ -133,10 +183,12 @@ def _add_studio(sub) -> None:
 
 
 def _add_run(sub) -> None:
+    from .scenario import BUILTIN_CONTROLLERS
+
     p = sub.add_parser("run", help="run one scenario and write its time series")
     p.add_argument("scenario", help="bundled scenario name or TOML path")
     p.add_argument("--controller", "-c", default=None,
-                   help="built-in name (openloop, pid, smc, asmc, afsmc, adrc, arc, vffpi, mpc) or "
+                   help=f"built-in name ({', '.join(BUILTIN_CONTROLLERS)}) or "
                         "path/file.py:Class")
     p.add_argument("--set", "-s", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario key, units accepted (plant.load.mass=130kg)")

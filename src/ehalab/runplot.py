@@ -230,7 +230,8 @@ def show(data: Mapping[str, np.ndarray], signals: Sequence[str] | None = None,
     """
     if not has_display():
         raise ValueError("no display to open a window on (DISPLAY is not set): write the plot to "
-                         "a file with -o FIG.png (or .pdf, .svg)")
+                         "a file (Result.plot().savefig('fig.png'), ehalab run --plot FIG.png, "
+                         "ehalab plot RUN -o FIG.png)")
     import matplotlib.pyplot as plt
 
     n = len({_panel_of(s) for s in (signals or DEFAULT_SIGNALS)})

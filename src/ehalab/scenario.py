@@ -233,7 +233,8 @@ def _convert(k: Key, value: Any) -> Any:
         if k.key == "sim.solver" and value in REMOVED_SOLVERS:
             raise ScenarioError(f"{k.key} = {value!r} was removed: {REMOVED_SOLVERS[value]}")
         if k.choices and value not in k.choices:
-            raise ScenarioError(f"{k.key} = {value!r}: must be one of {', '.join(k.choices)}")
+            raise ScenarioError(f"{k.key} = {value!r}: must be one of {', '.join(k.choices)}"
+                                f"{_close(str(value), list(k.choices))}")
         return value
     if k.kind == "strlist":
         if isinstance(value, str):
@@ -720,7 +721,7 @@ def load_scenario(name_or_path: str | Path | Scenario | dict,
         if not p.is_file():
             raise ScenarioError(
                 f"scenario {s!r}: neither a bundled name ({', '.join(sorted(bundled))}) "
-                "nor an existing file")
+                f"nor an existing file{_close(s, list(bundled))}")
         size = p.stat().st_size
         if size > MAX_FILE_BYTES:
             raise ScenarioError(

@@ -485,8 +485,12 @@ def load_controller(spec: str):
         File path and class name separated by a colon.
     """
     if ":" not in spec:
+        import difflib
+
+        near = difflib.get_close_matches(spec.lower(), list(BUILTIN_CONTROLLERS), n=1)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise ValueError(f"controller {spec!r}: expected a built-in name "
-                         f"({', '.join(BUILTIN_CONTROLLERS)}) or path/to/file.py:ClassName")
+                         f"({', '.join(BUILTIN_CONTROLLERS)}) or path/to/file.py:ClassName{hint}")
     path, cls = spec.rsplit(":", 1)
     p = Path(path)
     if not p.is_file():

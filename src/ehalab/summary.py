@@ -193,7 +193,13 @@ def summarize(res) -> Summary:
     {"openloop": _openloop, "step": _step, "sine": _sine, "tracking": _tracking}[kind](s, res)
     d = res.data
     if kind != "openloop":
-        s.add("total_variation_u", metrics.total_variation(d["u"]), "rad/s", "TV(u)", RPM, "rpm")
+        unit = sc.circuit.command[0]  # the circuit's command: a pump speed or a spool command
+        if unit == "rad/s":
+            s.add("total_variation_u", metrics.total_variation(d["u"]), "rad/s", "TV(u)", RPM,
+                  "rpm")
+        else:
+            s.add("total_variation_u", metrics.total_variation(d["u"]), unit, "TV(u)", 1.0,
+                  unit or "(normalised command)")
     if all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump")):
         s.add("hydraulic_energy", metrics.hydraulic_energy(d["t"], d["q_pump"], d["p1"], d["p2"]),
               "J", "pump energy")

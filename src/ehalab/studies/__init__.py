@@ -33,7 +33,7 @@ import numpy as np
 from .. import _core
 from ..scenario import Scenario, ScenarioError, load_scenario
 from ..scenario import _schema as _scenario_schema
-from ._batch import METRIC_UNITS, METRICS, Task, batch_run, prepare, run_task
+from ._batch import METRIC_UNITS, METRICS, Task, batch_run, objective_text, prepare, run_task
 from ._exec import (
     EXECUTORS,
     Progress,
@@ -158,9 +158,12 @@ class TuneResult(StudyResult):
             out.append(f"{k} = {text}")
         return ", ".join(out)
 
+    def objective_text(self) -> str:
+        """The best objective with its unit (``itae = 0.00123 m*s``)."""
+        return objective_text(self.spec["objective"], self.best_value)
+
     def summary(self) -> str:
-        return (super().summary() + f"\nbest {self.spec['objective']} = {self.best_value:.6g}"
-                f" at {self.best_text()}")
+        return super().summary() + f"\nbest {self.objective_text()} at {self.best_text()}"
 
     def best_scenario(self):
         """The first tuned scenario with the best parameters, in the users' units.

@@ -24,7 +24,7 @@ from ..scenario import SOLVERS, Scenario, ScenarioError, _convert, _schema
 from ..simulate import _failure_message
 from ._spec import _INDEXED, canonical_key
 
-__all__ = ["Task", "run_task", "METRICS", "METRIC_UNITS", "prepare", "batch_run"]
+__all__ = ["Task", "run_task", "METRICS", "METRIC_UNITS", "prepare", "batch_run", "objective_text"]
 
 _lib = _core.lib
 _dp = C.POINTER(C.c_double)
@@ -53,6 +53,25 @@ METRICS: list[str] = [_lib.eha_batch_metric_name(i).decode()
 METRIC_UNITS: dict[str, str] = {_lib.eha_batch_metric_name(i).decode():
                                 _lib.eha_batch_metric_unit(i).decode()
                                 for i in range(len(METRICS))}
+
+
+def objective_text(name: str, value: float) -> str:
+    """``"itae = 0.00123 m*s"``: a metric's value with its SI unit (none for counts).
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`METRICS`.
+    value : float
+        Its value (SI).
+
+    Returns
+    -------
+    str
+        The text printed for an objective.
+    """
+    unit = METRIC_UNITS.get(name, "")
+    return f"{name} = {value:.6g}{f' {unit}' if unit else ''}"
 
 _BAD_SIGNAL = {-2: "reference", -3: "load", -4: "command"}
 _SIGSIZE = C.sizeof(_core.Signal)

@@ -9,8 +9,10 @@ __all__ = ["add_cli"]
 
 
 def _common(p: argparse.ArgumentParser, tune: bool = False) -> None:
+    from ..scenario import BUILTIN_CONTROLLERS
+
     p.add_argument("--controller", "-c", default=None,
-                   help="built-in controller (openloop, pid, smc, asmc, afsmc); default: the "
+                   help=f"built-in controller ({', '.join(BUILTIN_CONTROLLERS)}); default: the "
                         "scenario's")
     p.add_argument("--set", "-s", action="append", default=[], metavar="KEY=VALUE",
                    help="override a base-scenario key, units accepted (sim.duration=2s)")
@@ -37,6 +39,17 @@ def _common(p: argparse.ArgumentParser, tune: bool = False) -> None:
     p.add_argument("--report", default=None, metavar="DIR",
                    help="write PNG plots and report.html to DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _check_keys(a: argparse.Namespace, scenarios: list[str], specs: dict[str, list[str]]) -> None:
+    """A --set / --vary / --param of another controller than the one run is an error."""
+    from ..cli import check_controller_keys
+    from ..scenario import load_scenario
+
+    for name in scenarios:
+        base = load_scenario(name)
+        for option, lines in specs.items():
+            check_controller_keys(lines, a.controller, base, option)
 
 
 def _kw(a: argparse.Namespace) -> dict:
@@ -84,6 +97,7 @@ def _interruptible(cmd):
 def _cmd_sweep(a: argparse.Namespace) -> int:
     from . import sweep
 
+    _check_keys(a, [a.scenario], {"--set": a.set, "--vary": a.vary})
     return _finish(sweep(a.scenario, a.controller, a.vary, **_kw(a)))
 
 
@@ -91,6 +105,7 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
 def _cmd_montecarlo(a: argparse.Namespace) -> int:
     from . import montecarlo
 
+    _check_keys(a, [a.scenario], {"--set": a.set, "--dist": a.dist})
     return _finish(montecarlo(a.scenario, a.controller, a.runs, a.dist, seed=a.seed, **_kw(a)))
 
 
@@ -100,6 +115,7 @@ def _cmd_tune(a: argparse.Namespace) -> int:
 
     if a.write_scenario and not a.write_scenario.endswith(".toml"):
         raise ValueError(f"--write-scenario {a.write_scenario!r}: expected a .toml file")
+    _check_keys(a, a.scenario, {"--set": a.set, "--param": a.param, "--dist": a.dist})
     res = tune(a.scenario, a.controller, a.param, objective=a.objective,
                trials=a.trials, seed=a.seed, direction=a.direction,
                storage=a.storage, study_name=a.study_name, dists=a.dist,
@@ -110,7 +126,7 @@ def _cmd_tune(a: argparse.Namespace) -> int:
 
         text = (f"# {res.spec['scenario_name']} with the best {res.spec['objective']} of "
                 f"{len(res.df.drop_duplicates('trial'))} trials of ehalab tune\n"
-                f"# ({res.spec['objective']} = {res.best_value:.6g}); run it with\n"
+                f"# ({res.objective_text()}); run it with\n"
                 f"#   ehalab run {a.write_scenario}\n" + res.best_scenario().to_toml())
         atomic_write(a.write_scenario, lambda p: p.write_text(text))
         print(f"wrote {a.write_scenario}")
@@ -139,7 +155,8 @@ def add_cli(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
     p.add_argument("--dist", "-d", action="append", default=[], metavar="KEY=DIST",
                    help="normal(mean,sd) | uniform(lo,hi) | loguniform(lo,hi), units and "
-                        "percentages accepted: plant.fluid.bulk_modulus=normal(1.5GPa,10%%)")
+                        "percentages accepted, quoted for the shell: "
+                        "-d 'plant.fluid.bulk_modulus=normal(1.5GPa,10%%)'")
     _common(p)
     p.set_defaults(func=_cmd_montecarlo)
 

@@ -307,7 +307,7 @@ def make_report(res, outdir: str | Path, metric: str | None = None) -> Path:
              "<main class='wrap'>"]
     if getattr(res, "best_params", None):
         parts.append("<h2>Best</h2><p>" + html.escape(
-            f"{res.spec['objective']} = {res.best_value:.6g} at {res.best_text()}") + "</p>")
+            f"{res.objective_text()} at {res.best_text()}") + "</p>")
     for p in imgs:
         parts.append(f"<h2>{html.escape(p.stem.replace('_', ' '))}</h2>"
                      f"<img src='{html.escape(p.name)}' alt='{html.escape(p.stem)}'>")
