@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import shutil
 
 import numpy as np
 import pytest
@@ -225,5 +227,18 @@ def test_cli_reproduce_writes_every_promised_file(tmp_path, capsys):
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") == len(FIGURES)
     assert "<script" not in html
+    # issue 24: the claims table compact (one row a claim, its details folded), the circuits
+    # drawn, every run in the log, a short summary on stdout and nothing on stderr
+    rows = re.findall(r"<tr id='claim-([\w.-]+)'>(.*?)</tr>", html, re.S)
+    assert [r[0] for r in rows] == [c.id for c in paper.CLAIMS]
+    assert all(r[1].count("<details>") == 1 and "<ul" not in r[1].split("<details>")[0]
+               for r in rows)
+    if shutil.which("dot"):
+        assert html.count("<svg ") >= 4 and "data-component=\"pump\"" in html
+    log = (out / "reproduce.log").read_text()
+    assert log.count("[run ") == len(js["metrics"]) and log.count("[range]") == js["range_runs"]
+    cap = capsys.readouterr()
+    assert cap.err == "" and "range runs" in cap.out and "reproduce.log" in cap.out
+    assert len(cap.out.strip().splitlines()) <= 4
     md = (out / "metrics.md").read_text()
     assert all(c.id in md for c in paper.CLAIMS)

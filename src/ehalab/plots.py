@@ -87,6 +87,15 @@ def _ls(label: str):
     return LINESTYLES.get(_key(label), "-")
 
 
+def _legend_above_curves(ax, headroom: float = 0.3) -> None:
+    """One row of legend in a band added above the curves (``headroom`` of the data's
+    range): ``loc="best"`` puts it on an oscillating curve (fig. 15)."""
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + headroom * (hi - lo))
+    ax.legend(loc="upper center", ncol=len(ax.get_lines()), borderaxespad=0.3,
+              columnspacing=1.2, handlelength=2.4)
+
+
 def _title(ax, figure: str | None, title: str) -> None:
     ax.set_title(f"Fig. {figure}: {title}" if figure else title, loc="left")
 
@@ -211,7 +220,7 @@ def position(series: Series, path: str | Path, figure: str | None = None,
         d = _d(data)
         ax.plot(d["t"], d["x"] * 1e3, color=_color(label), ls=_ls(label), label=label)
     ax.set_ylabel("position x [mm]")
-    ax.legend(loc="best")
+    _legend_above_curves(ax)
     _title(ax, figure, title)
     return _finish(fig, [ax], path, formats, dpi)
 
@@ -342,13 +351,17 @@ def fuzzy_parameter(series: Series, path: str | Path, figure: str | None = None,
     for label, data in series:
         d = _d(data)
         ax.plot(d["t"], d["r_hat"], color=_color(label), ls=_ls(label), label=f"{label}: r̂")
-    if paper_value is not None:
-        ax.axhline(paper_value, color="#888888", lw=0.8, ls=":")
-        ax.text(0.995, paper_value, f"paper: {paper_value:g} (unit not stated)",
-                transform=ax.get_yaxis_transform(), ha="right", va="bottom", fontsize=8,
-                color="#666666")
     ax.set_ylabel("r̂ [rad/s]")
     ax.set_ylim(bottom=0.0)
+    if paper_value is not None:
+        top = max(ax.get_ylim()[1], paper_value)
+        ax.set_ylim(0.0, 1.12 * top)
+        ax.axhline(paper_value, color="#888888", lw=0.8, ls=":")
+        # below its line, on the left: the curve runs along the top (r_hat near r_max)
+        ax.annotate(f"paper: {paper_value:g} (unit not stated)", (0.01, paper_value),
+                    xycoords=ax.get_yaxis_transform(), xytext=(0, -4),
+                    textcoords="offset points", ha="left", va="top", fontsize=8,
+                    color="#666666")
     ax.legend(loc="lower right")
     _title(ax, f"{figure}{' (a)' if with_control else ''}" if figure else None, title)
     if with_control:
@@ -368,7 +381,8 @@ def control_signals(series: Series, path: str | Path, figure: str | None = None,
                     title: str = "hitting and total control signal",
                     formats: Sequence[str] = ("png", "pdf"), dpi: float = 150,
                     zoom: tuple[float, float] | None = None) -> list[Path]:
-    """(a) the hitting (auxiliary) control u_hit and (b) the total control u, in rpm.
+    """(a) the hitting (auxiliary) control u_hit and (b) the total control u, in rad/s
+    (the unit of the controller's eta and of the claims about it; 1 rad/s = 9.55 rpm).
     ``zoom = (t0, t1)`` adds a column with both signals over that time span.
 
     Parameters
@@ -393,11 +407,11 @@ def control_signals(series: Series, path: str | Path, figure: str | None = None,
         for k, col in enumerate(cols):
             m = slice(None) if k == 0 else (d["t"] >= zoom[0]) & (d["t"] <= zoom[1])
             style = {"lw": 0.6} if k == 0 else {"lw": 0.8, "marker": ".", "ms": 3}
-            col[0].plot(d["t"][m], d["u_hit"][m] * RPM, color=_color(label), label=label,
+            col[0].plot(d["t"][m], d["u_hit"][m], color=_color(label), label=label,
                         **style)
-            col[1].plot(d["t"][m], d["u"][m] * RPM, color=_color(label), label=label, **style)
-    axes[0].set_ylabel("u_hit [rpm]")
-    axes[1].set_ylabel("control u [rpm]")
+            col[1].plot(d["t"][m], d["u"][m], color=_color(label), label=label, **style)
+    axes[0].set_ylabel("u_hit [rad/s]")
+    axes[1].set_ylabel("control u [rad/s]")
     _title(axes[0], f"{figure} (a)" if figure else None, f"{title}: hitting control")
     axes[1].set_title("(b) total control signal", loc="left")
     axes[0].legend(loc="upper right")

@@ -56,7 +56,16 @@ q { color:#38424c; font-style:italic; }
 .s-differs { color:var(--diff); background:var(--diffbg); }
 .s-REGRESSION { color:var(--fail); background:var(--failbg); }
 .note { color:var(--muted); font-size:12.5px; margin-top:3px; }
-.figs { display:grid; grid-template-columns:repeat(auto-fill,minmax(470px,1fr)); gap:16px; }
+.figs { display:grid; grid-template-columns:1fr; gap:22px; max-width:1000px; }
+table.claims td { padding:5px 8px; }
+table.claims q { display:block; }
+table.claims .ours { font-variant-numeric:tabular-nums; }
+table.claims .rl { font-size:12.5px; }
+table.claims details { font-size:12.5px; color:var(--muted); }
+table.claims details summary { cursor:pointer; color:var(--accent); }
+table.claims details p { margin:4px 0; }
+.circuits { display:grid; grid-template-columns:repeat(auto-fill,minmax(520px,1fr)); gap:16px; }
+.circuits svg { width:100%; height:auto; display:block; }
 figure { margin:0; border:1px solid var(--line); border-radius:8px; padding:8px;
          background:#fff; }
 figure img { width:100%; height:auto; display:block; }
@@ -107,20 +116,56 @@ def _ranges(o: paper.Outcome) -> str:
     return f"<ul class='note'>{''.join(items)}</ul>"
 
 
+def _range_line(o: paper.Outcome) -> str:
+    """One line for a claim's range checks: how many hold, which fail."""
+    if not o.ranges:
+        return "not range-checked"
+    fails = [r["key"] for r in o.ranges if not r["holds"]]
+    if not fails:
+        return f"holds over all {len(o.ranges)} ranges"
+    return (f"holds over {len(o.ranges) - len(fails)} of {len(o.ranges)}; fails: "
+            + ", ".join(f"<code>{escape(k)}</code>" for k in fails))
+
+
 def _claims_table(outcomes: list[paper.Outcome]) -> str:
-    rows = ["<table><thead><tr><th>claim</th><th>fig.</th><th>the paper</th>"
-            "<th>ehalab</th><th>criterion</th><th>status</th><th>range checked</th>"
-            "</tr></thead><tbody>"]
+    """One row per claim: status, the paper's words, ehalab's number, one line of ranges;
+    the criterion, the note and every range checked folded under "details"."""
+    rows = ["<table class='claims'><thead><tr><th>status</th><th>claim</th><th>the paper</th>"
+            "<th>ehalab</th><th>ranges</th></tr></thead><tbody>"]
     for o in outcomes:
         c = o.claim
-        note = f'<div class="note">{escape(c.note)}</div>' if c.note else ""
+        note = f"<p>{escape(c.note)}</p>" if c.note else ""
+        more = (f"<details><summary>details</summary><p><b>criterion:</b> "
+                f"{escape(c.criterion)}</p>{note}{_ranges(o)}</details>")
         rows.append(
-            f"<tr><td><code>{escape(c.id)}</code></td><td>{escape(c.figure)}</td>"
+            f"<tr id='claim-{escape(c.id)}'><td>{_status(o)}</td>"
+            f"<td><code>{escape(c.id)}</code><div class='note'>fig. {escape(c.figure)}</div></td>"
             f"<td><q>{escape(c.quote)}</q> <b>({escape(c.paper)})</b></td>"
-            f"<td>{escape(o.ours)}</td><td>{escape(c.criterion)}{note}</td>"
-            f"<td>{_status(o)}</td><td>{_ranges(o)}</td></tr>")
+            f"<td class='ours'>{escape(o.ours)}</td>"
+            f"<td><div class='rl'>{_range_line(o)}</div>{more}</td></tr>")
     rows.append("</tbody></table>")
     return "\n".join(rows)
+
+
+def _circuits() -> str:
+    """Each bundled circuit's drawing (inline SVG; the paper's cases run on eha-paper)."""
+    from .circuit import DEFAULT_CIRCUIT, list_circuits
+    from .model.drawing import DotMissing, draw_circuit, to_svg
+
+    names = [DEFAULT_CIRCUIT] + [c for c in list_circuits() if c != DEFAULT_CIRCUIT]
+    figs = []
+    for name in names:
+        try:
+            svg = to_svg(draw_circuit(name))
+        except DotMissing as exc:
+            return f"<p class='note'>{escape(str(exc))}</p>"
+        svg = svg.replace('<?xml version="1.0"?>', "")
+        what = "the paper's four cases run on it" if name == DEFAULT_CIRCUIT else (
+            "a bundled variant (not in the paper)")
+        figs.append(f"<figure>{svg}<figcaption><code>{escape(name)}</code>: {what}; "
+                    f"<code>ehalab circuit draw {escape(name)} -o {escape(name)}.svg</code>"
+                    "</figcaption></figure>")
+    return "<div class='circuits'>" + "".join(figs) + "</div>"
 
 
 def _metrics_table(table: list[list[str]]) -> str:
@@ -173,6 +218,7 @@ def render(summary: dict, outcomes: list[paper.Outcome], table: list[list[str]],
         f"<span class='badge'>ehalab {escape(str(summary.get('ehalab', '')))}</span>",
         "</div></div></header>",
         f"<nav><div class='wrap'><a href='#claims'>Claims</a><a href='#metrics'>Metrics</a>"
+        "<a href='#circuits'>Circuits</a>"
         f"{nav}</div></nav>",
         "<main class='wrap'>",
         "<h2 id='claims'>The paper vs ehalab</h2>",
@@ -192,6 +238,11 @@ def render(summary: dict, outcomes: list[paper.Outcome], table: list[list[str]],
         "(sine cases). Overshoot and 2 % settling: worst step. TV(u): total variation of the "
         "pump speed command; E_hyd: hydraulic energy delivered by the pump.</p>",
         _metrics_table(table),
+        "<h2 id='circuits'>Circuits</h2>",
+        "<p class='lead'>The circuit every case runs on, and the bundled variants, drawn from "
+        "their circuit files (ISO 1219-style symbols, laid out by Graphviz; "
+        "docs/circuits.md).</p>",
+        _circuits(),
     ]
     for c in cases:
         figs = [f for f in summary["figures"] if f["case"] == c.scenario]

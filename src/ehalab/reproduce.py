@@ -107,8 +107,60 @@ FIGURES: list[FigureSpec] = [
 ]
 
 
-def _log(progress: bool, msg: str) -> None:
-    if progress:
+class _Progress:
+    """``ehalab reproduce``'s output: every detail line (each run, figure and range run)
+    into ``reproduce.log`` in the output folder, on stderr one progress bar (redrawn in
+    place on a terminal; elsewhere one line per finished stage)."""
+
+    def __init__(self, enabled: bool, log: Path):
+        self.enabled, self.log, self.lines = enabled, log, []
+        self.tty = enabled and sys.stderr.isatty()
+        self.runs = self.figs = (0, 0)
+        self.ranges = 0
+        self.stage = ""
+        self.t0 = time.perf_counter()
+
+    def note(self, msg: str) -> None:
+        self.lines.append(f"{time.perf_counter() - self.t0:8.2f} s  {msg}")
+        head = msg.split("]")[0]
+        stage = {"[run ": "runs", "[fig ": "figures", "[range": "ranges"}.get(
+            head[:6] if head == "[range" else head[:5], self.stage)
+        if stage != self.stage and self.stage and self.enabled and not self.tty:
+            print(self.bar(), file=sys.stderr, flush=True)  # the stage before has finished
+        self.stage = stage
+        if stage in ("runs", "figures") and head[:5] in ("[run ", "[fig "):
+            count = tuple(int(x) for x in head[5:].split("/"))
+            if stage == "runs":
+                self.runs = count
+            else:
+                self.figs = count
+        elif head == "[range":
+            self.ranges += 1
+        if self.tty:
+            print("\r" + self.bar(), end="", file=sys.stderr, flush=True)
+
+    def bar(self) -> str:
+        (i, n), (j, m) = self.runs, self.figs
+        done = 0.5 * (i / n if n else 0.0) + 0.5 * (j / m if m else 0.0)
+        fill = int(round(24 * done))
+        figs = f"{j}/{m}" if m else "-"
+        return (f"reproduce [{'#' * fill}{'.' * (24 - fill)}] runs {i}/{n}, figures {figs}, "
+                f"range runs {self.ranges} ({time.perf_counter() - self.t0:.0f} s)")
+
+    def close(self) -> None:
+        """Write the log (atomically; also after an error or Ctrl-C) and end the bar."""
+        if self.enabled:
+            print(("\r" if self.tty else "") + self.bar(), file=sys.stderr, flush=True)
+        try:
+            write_text(self.log, "\n".join(self.lines) + "\n")
+        except OSError:  # pragma: no cover - the folder went away; the run's error matters
+            pass
+
+
+def _log(progress, msg: str) -> None:
+    if isinstance(progress, _Progress):
+        progress.note(msg)
+    elif progress:
         print(msg, file=sys.stderr, flush=True)
 
 
@@ -350,7 +402,8 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
     cases : sequence of str, optional
         Scenario names or prefixes; default every case of :data:`ehalab.paper.CASES`.
     progress : bool
-        Print one progress line per run and per figure to stderr.
+        Show a progress bar on stderr; every run, figure and range run is logged in
+        ``reproduce.log`` in ``out_dir`` either way.
     dpi : float
         Resolution of the PNG figures.
     formats : sequence of str
@@ -368,8 +421,6 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
         ``claim_counts`` (claims per status), ``headline``, and ``regressions``
         (ids of claims whose measurement contradicts their documented status).
     """
-    from . import report
-
     t_start = time.perf_counter()
     out = Path(out_dir)
     # every option is checked before the first run
@@ -385,6 +436,18 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
                          f"({exc.strerror or exc})") from None
     for sub in ("", "runs", "figures"):
         check_writable(out / sub / "metrics.json", "--out")
+    bar = _Progress(progress, out / "reproduce.log")
+    try:
+        summary = _reproduce(out, names, bar, formats, dpi, ranges, t_start)
+    finally:
+        bar.close()
+    return summary
+
+
+def _reproduce(out: Path, names: list[str], progress: _Progress, formats, dpi, ranges,
+               t_start: float) -> dict:
+    from . import report
+
     runs = run_cases(names, progress)
     csv = []
     for (name, ctrl), res in runs.items():
@@ -410,6 +473,8 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
     summary["elapsed_s"] = time.perf_counter() - t_start
     summary["files"] = csv + [p for f in figures for p in f["files"]] + [str(md), str(js),
                                                                          str(html)]
+    summary["log"] = str(out / "reproduce.log")
+    summary["range_runs"] = progress.ranges
     write_text(js, json.dumps(_jsonable(summary), indent=1))
     _log(progress, f"[done] {len(runs)} runs, {len(figures)} figures; "
                    f"{paper.headline(outcomes)} {summary['elapsed_s']:.1f} s -> {html}")
@@ -419,7 +484,10 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
 def _cmd_reproduce(a) -> int:
     s = reproduce(a.out, a.cases or None, progress=not a.no_progress, dpi=a.dpi,
                   ranges=not a.no_ranges)
-    print(f"wrote {len(s['files'])} files to {s['out_dir']}; report: {s['report']}")
+    print(f"{s['headline']}\n{len(s['cases'])} cases, {len(s['figures'])} figures, "
+          f"{s['range_runs']} range runs in {s['elapsed_s']:.0f} s\n"
+          f"wrote {len(s['files'])} files to {s['out_dir']}; report: {s['report']}; "
+          f"every run in {s['log']}")
     if s["regressions"]:
         print("claims whose measurement contradicts their status: "
               + ", ".join(s["regressions"]),
@@ -447,7 +515,8 @@ def add_cli(subparsers) -> None:
                    "(default: reproduce-out)")
     p.add_argument("--cases", nargs="+", metavar="CASE",
                    help="only these scenarios (names or prefixes, e.g. case1 case4)")
-    p.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar on stderr (the details are in OUT/reproduce.log)")
     p.add_argument("--no-ranges", action="store_true",
                    help="skip the range checks (runs each claim at the defaults only)")
     p.add_argument("--dpi", type=float, default=150, help="PNG resolution (default 150)")
