@@ -146,8 +146,9 @@ def _ports(cls: str, ports: list[str], node_rank: dict[str, int],
 def _style(cls: str, port: str, ptype: str, node: str) -> str:
     if node in _INPUT_TEXT:
         return "signal"
-    if ptype == "mechanical" or (cls, port) in {("pump", "shaft"), ("servo", "out")}:
-        return "mech"
+    if ptype not in ("hydraulic", "signal") or (cls, port) in {("pump", "shaft"),
+                                                                ("servo", "out")}:
+        return "mech"  # mechanical, rotational (a shaft): a double line
     if port == "pilot":
         return "pilot"
     return "work"
