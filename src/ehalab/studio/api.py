@@ -435,8 +435,8 @@ def run_payload(req: Request) -> dict[str, Any]:
 
 #: the robustness view's starting distributions, around a scenario's values (docs/studio.md)
 _DISTS = {
-    "plant.load.mass": lambda v: f"normal({v:.6g},10%)",
-    "plant.fluid.bulk_modulus": lambda v: f"normal({v:.6g},20%)",
+    "plant.load.mass": lambda v: f"normal({v:.6g}kg,10%)",
+    "plant.fluid.bulk_modulus": lambda v: f"normal({v / 1e9:.6g}GPa,20%)",  # as the page shows it
     "plant.cylinder.viscous_damping": lambda v: f"uniform({0.5 * v:.6g},{1.5 * v:.6g})",
     "plant.pump.volumetric_efficiency": lambda v: f"uniform({max(0.01, v - 0.05):.6g},{v:.6g})",
 }
