@@ -15,7 +15,8 @@ MODULES = ["ehalab", "ehalab.scenario", "ehalab.simulate", "ehalab.summary", "eh
            "ehalab.controllers", "ehalab.linearize", "ehalab.runplot", "ehalab.runfile",
            "ehalab.columns", "ehalab.example", "ehalab.units", "ehalab.fmi", "ehalab.studies",
            "ehalab.plots", "ehalab.report", "ehalab.reproduce", "ehalab.paper", "ehalab.refmodel",
-           "ehalab.cli", "ehalab.circuit", "ehalab.summary", "ehalab.studio"]
+           "ehalab.cli", "ehalab.circuit", "ehalab.summary", "ehalab.studio",
+           "ehalab.model.drawing", "ehalab.model.symbols", "ehalab.studio.display"]
 
 
 def _public():
