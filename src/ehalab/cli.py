@@ -9,42 +9,7 @@ import contextlib
 import os
 import sys
 
-__all__ = ["main", "check_controller_keys"]
-
-
-def check_controller_keys(specs: list[str], controller: str | None, scenario,
-                          option: str = "--set") -> None:
-    """Refuse ``--set controller.pid.kp=...`` on a run of another controller (it would
-    change nothing, silently).
-
-    Parameters
-    ----------
-    specs : list of str
-        ``KEY=VALUE`` (or ``KEY=RANGE``) texts of the command line.
-    controller : str or None
-        The controller run (None: the scenario's ``default_controller``).
-    scenario : ehalab.Scenario
-        The base scenario.
-    option : str
-        How the texts were given, for the message.
-
-    Raises
-    ------
-    ValueError
-        Naming the key, the controller it belongs to and the one run.
-    """
-    from .scenario import BUILTIN_CONTROLLERS
-
-    run = controller or scenario["default_controller"]
-    if run not in BUILTIN_CONTROLLERS:  # a Python controller reads no controller.* key
-        return
-    for spec in specs:
-        key = spec.split("=", 1)[0].strip()
-        parts = key.split(".")
-        if len(parts) > 2 and parts[0] == "controller" and parts[1] != run:
-            raise ValueError(f"{option} {key}: the run uses the {run} controller, so a "
-                             f"controller.{parts[1]}.* key changes nothing; set "
-                             f"controller.{run}.{parts[2]} or run -c {parts[1]}")
+__all__ = ["main"]
 
 
 def _no_window(a: argparse.Namespace, option: str) -> None:
@@ -63,6 +28,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
         check_output_path(a.output)
     if a.plot == "":
         _no_window(a, "--plot")
+    from .controllers import check_controller_keys
+
     sc = load_scenario(a.scenario, a.set)
     check_controller_keys(a.set, a.controller, sc)
     try:

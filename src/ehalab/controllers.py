@@ -13,7 +13,7 @@ import numpy as np
 from . import _core
 from .simulate import Measurement
 
-__all__ = ["builtin_controllers", "parameters", "PID", "Builtin"]
+__all__ = ["builtin_controllers", "parameters", "PID", "Builtin", "check_controller_keys"]
 
 
 def builtin_controllers() -> list[str]:
@@ -253,3 +253,38 @@ class Builtin:
         c.r[0], c.r[1], c.r[2], c.r[3] = m.x_ref, m.dx_ref, m.ddx_ref, m.dddx_ref
         c.cmd = m.cmd
         return self.step_raw(c)
+
+
+def check_controller_keys(specs: list[str], controller: str | None, scenario,
+                          option: str = "--set") -> None:
+    """Refuse ``--set controller.pid.kp=...`` on a run of another controller (it would
+    change nothing, silently).
+
+    Parameters
+    ----------
+    specs : list of str
+        ``KEY=VALUE`` (or ``KEY=RANGE``) texts of the command line.
+    controller : str or None
+        The controller run (None: the scenario's ``default_controller``).
+    scenario : ehalab.Scenario
+        The base scenario.
+    option : str
+        How the texts were given, for the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the key, the controller it belongs to and the one run.
+    """
+    from .scenario import BUILTIN_CONTROLLERS
+
+    run = controller or scenario["default_controller"]
+    if run not in BUILTIN_CONTROLLERS:  # a Python controller reads no controller.* key
+        return
+    for spec in specs:
+        key = spec.split("=", 1)[0].strip()
+        parts = key.split(".")
+        if len(parts) > 2 and parts[0] == "controller" and parts[1] != run:
+            raise ValueError(f"{option} {key}: the run uses the {run} controller, so a "
+                             f"controller.{parts[1]}.* key changes nothing; set "
+                             f"controller.{run}.{parts[2]} or run -c {parts[1]}")

@@ -43,7 +43,7 @@ def _common(p: argparse.ArgumentParser, tune: bool = False) -> None:
 
 def _check_keys(a: argparse.Namespace, scenarios: list[str], specs: dict[str, list[str]]) -> None:
     """A --set / --vary / --param of another controller than the one run is an error."""
-    from ..cli import check_controller_keys
+    from ..controllers import check_controller_keys
     from ..scenario import load_scenario
 
     for name in scenarios:
