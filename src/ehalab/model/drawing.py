@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
+import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -295,17 +296,21 @@ def draw_circuit(circuit) -> Drawing:
         circuit = load_circuit(circuit)
     lay, info = layout(circuit)
     x0, y0, x1, y1 = (float(v) for v in lay["bb"].split(","))
-    pad, top = 12.0, 26.0
+    pad = 12.0
+    width = max(x1 - x0 + 2 * pad, 320.0)
+    title = f"{circuit.name}: {circuit.description}"
+    # the title wrapped at words to the drawing's width (about 0.55 em a character)
+    lines = textwrap.wrap(title, max(20, int((width - 2 * pad) / (0.55 * 10.0)))) or [""]
+    top = 14.0 + 12.0 * len(lines)
     H = y1 - y0
 
     def pt(s: str) -> tuple[float, float]:
         x, y = (float(v) for v in s.split(",")[:2])
         return x - x0 + pad, H - (y - y0) + top
 
-    title = f"{circuit.name}: {circuit.description}"
-    width = max(x1 - x0 + 2 * pad, 2 * pad + 0.56 * 10.0 * len(title))  # the title fits
     d = Drawing(width, H + top + pad, components={}, nodes=[], title=title)
-    d.items.append(("text", (pad, 14.0), d.title, 10.0, "start"))
+    for i, line in enumerate(lines):
+        d.items.append(("text", (pad, 14.0 + 12.0 * i), line, 10.0, "start"))
     # subgraphs (the rank=same group) come first in "objects"; edges name nodes by _gvid
     objs = {o["_gvid"]: o for o in lay.get("objects", []) if "pos" in o and "nodes" not in o}
     for e in lay.get("edges", []):
