@@ -15,7 +15,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from conftest import subprocess_env
-from ehalab.circuit import components, list_circuits, load_circuit
+from ehalab.model.circuit import components, list_circuits, load_circuit
 
 drawing = pytest.importorskip("ehalab.model.drawing")
 if shutil.which("dot") is None:
@@ -185,7 +185,7 @@ def _run(*args, env=None):
 
 
 def test_cli_show_and_draw(tmp_path):
-    from ehalab.circuit import _bundled
+    from ehalab.model.circuit import _bundled
 
     r = _run("circuit", "show", "valve-cylinder")
     assert r.returncode == 0

@@ -10,7 +10,7 @@ import pytest
 
 import ehalab
 from ehalab.cli import build_parser, main
-from ehalab.scenario import BUILTIN_CONTROLLERS, scenario_descriptions
+from ehalab.model.scenario import BUILTIN_CONTROLLERS, scenario_descriptions
 
 
 def _help(*cmd):

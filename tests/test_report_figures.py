@@ -6,7 +6,7 @@ the legend's or the note's box."""
 import numpy as np
 import pytest
 
-from ehalab import plots
+from ehalab.paper import plots
 
 
 @pytest.fixture
@@ -75,7 +75,7 @@ def test_control_signals_in_rad_per_s(drawn, tmp_path):
 def test_reproduce_shows_one_bar_and_logs_every_line(tmp_path, capsys):
     """Off a terminal: one bar line per finished stage (not one line per run, figure and
     range run); every line in the log file, written also when the work fails."""
-    from ehalab.reproduce import _log, _Progress
+    from ehalab.paper.reproduce import _log, _Progress
 
     bar = _Progress(True, tmp_path / "reproduce.log")
     lines = [f"[run {i:2d}/12] case3-sine afsmc" for i in range(1, 13)]

@@ -172,7 +172,7 @@ def test_page_draws_the_scenario_with_the_api_numbers(page):
     assert float(cells["total_variation_u"][1]) == pytest.approx(
         m["total_variation_u"] * 60 / (2 * np.pi), rel=1e-3)
     # every afsmc gain of the schema has a field (forms built from the schema)
-    keys = {k for k in ehalab.scenario.schema() if k.startswith("controller.afsmc.")}
+    keys = {k for k in ehalab.model.scenario.schema() if k.startswith("controller.afsmc.")}
     shown = set(page.execute_script("return [...document.querySelectorAll('.field')]"
                                     ".map(f => f.dataset.key)"))
     assert keys <= shown and "plant.load.mass" in shown and "reference.kind" in shown

@@ -7,7 +7,7 @@ import math
 import pytest
 
 import ehalab
-from ehalab.scenario import schema
+from ehalab.model.scenario import schema
 
 display = pytest.importorskip("ehalab.studio.display")
 

@@ -13,7 +13,7 @@ __all__ = ["main"]
 
 
 def _no_window(a: argparse.Namespace, option: str) -> None:
-    from .runplot import has_display
+    from .sim.runplot import has_display
 
     if not has_display():  # before the run: say so now, not after it
         raise ValueError("no display to open a window on (DISPLAY is not set): write the "
@@ -21,14 +21,15 @@ def _no_window(a: argparse.Namespace, option: str) -> None:
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
-    from .scenario import load_scenario
-    from .simulate import check_output_path, simulate
+    from .model.scenario import load_scenario
+    from .sim.result import check_output_path
+    from .sim.simulate import simulate
 
     if a.output:  # before any work: an unwritable -o must not cost a run
         check_output_path(a.output)
     if a.plot == "":
         _no_window(a, "--plot")
-    from .controllers import check_controller_keys
+    from .sim.controllers import check_controller_keys
 
     sc = load_scenario(a.scenario, a.set)
     check_controller_keys(a.set, a.controller, sc)
@@ -64,7 +65,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 
 def _plot_out(data, signals, path, title: str, units=None) -> None:
-    from . import runplot
+    from .sim import runplot
 
     if path:
         runplot.save_figure(runplot.figure(data, signals, units, title), path)
@@ -78,8 +79,8 @@ def _signals(text: str | None) -> list[str] | None:
 
 
 def _cmd_plot(a: argparse.Namespace) -> int:
-    from .runfile import read_run
-    from .runplot import check_figure_path
+    from .sim.runfile import read_run
+    from .sim.runplot import check_figure_path
 
     if a.output:
         check_figure_path(a.output)
@@ -91,7 +92,7 @@ def _cmd_plot(a: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(a: argparse.Namespace) -> int:
-    from .scenario import bundled_text, list_scenarios, scenario_descriptions
+    from .model.scenario import bundled_text, list_scenarios, scenario_descriptions
 
     if a.action == "show":
         if not a.name:
@@ -108,7 +109,7 @@ def _cmd_scenarios(a: argparse.Namespace) -> int:
 
 
 def _cmd_keys(a: argparse.Namespace) -> int:
-    from .scenario import reference_markdown, schema
+    from .model.scenario import reference_markdown, schema
 
     if a.markdown:
         print(reference_markdown(), end="")
@@ -150,7 +151,7 @@ def _add_studio(sub) -> None:
 
 
 def _add_run(sub) -> None:
-    from .scenario import BUILTIN_CONTROLLERS
+    from .model.scenario import BUILTIN_CONTROLLERS
 
     p = sub.add_parser("run", help="run one scenario and write its time series")
     p.add_argument("scenario", help="bundled scenario name or TOML path")
@@ -202,7 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_studio(sub)
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
-    for mod in ("circuit", "reproduce", "fmi", "studies", "bench", "linearize", "example"):
+    for mod in ("model.circuit", "paper.reproduce", "fmi.export", "studies", "bench.league",
+                "analysis.linearize", "example"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])
         except ImportError:
@@ -264,8 +266,8 @@ def main(argv: list[str] | None = None) -> int:
         Arguments (default: ``sys.argv[1:]``); ``--debug`` may stand anywhere.
     """
     from ._optional import hint
-    from .scenario import ScenarioError
-    from .simulate import SimulationError
+    from .model.scenario import ScenarioError
+    from .sim.simulate import SimulationError
 
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or bool(os.environ.get("EHALAB_DEBUG"))

@@ -157,7 +157,7 @@ def _style(cls: str, port: str, ptype: str, node: str) -> str:
 
 def _graph(circuit) -> tuple[str, dict]:
     """The dot source and what the renderer needs to know about it."""
-    from ..circuit import components
+    from .circuit import components
 
     lib = components()
     comps = _parse_netlist(circuit.netlist)
@@ -289,7 +289,7 @@ def draw_circuit(circuit) -> Drawing:
     Drawing
         Laid out by Graphviz, symbols by :mod:`ehalab.model.symbols`.
     """
-    from ..circuit import load_circuit
+    from .circuit import load_circuit
     from .symbols import symbol
 
     if isinstance(circuit, (str, Path)):
@@ -433,7 +433,7 @@ def circuit_text(name_or_path: str) -> str:
     str
         The file's text (checked: a broken circuit is refused with its message).
     """
-    from ..circuit import _bundled, load_circuit
+    from .circuit import _bundled, load_circuit
 
     load_circuit(name_or_path)  # the same checks and "did you mean" as everywhere else
     bundled = _bundled()

@@ -9,7 +9,7 @@ __all__ = ["add_cli"]
 
 
 def _common(p: argparse.ArgumentParser, tune: bool = False) -> None:
-    from ..scenario import BUILTIN_CONTROLLERS
+    from ..model.scenario import BUILTIN_CONTROLLERS
 
     p.add_argument("--controller", "-c", default=None,
                    help=f"built-in controller ({', '.join(BUILTIN_CONTROLLERS)}); default: the "
@@ -43,8 +43,8 @@ def _common(p: argparse.ArgumentParser, tune: bool = False) -> None:
 
 def _check_keys(a: argparse.Namespace, scenarios: list[str], specs: dict[str, list[str]]) -> None:
     """A --set / --vary / --param of another controller than the one run is an error."""
-    from ..controllers import check_controller_keys
-    from ..scenario import load_scenario
+    from ..model.scenario import load_scenario
+    from ..sim.controllers import check_controller_keys
 
     for name in scenarios:
         base = load_scenario(name)
@@ -122,7 +122,7 @@ def _cmd_tune(a: argparse.Namespace) -> int:
                samples=a.samples, aggregate=a.aggregate, **_kw(a))
     rc = _finish(res)
     if a.write_scenario and res.best_params:
-        from ..runfile import atomic_write
+        from ..sim.runfile import atomic_write
 
         text = (f"# {res.spec['scenario_name']} with the best {res.spec['objective']} of "
                 f"{len(res.df.drop_duplicates('trial'))} trials of ehalab tune\n"

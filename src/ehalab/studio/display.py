@@ -83,7 +83,7 @@ def _factor(disp: str, unit: str) -> float:
     """SI value of 1 ``disp`` (``to_si("1 disp", unit)``)."""
     if disp == unit:
         return 1.0
-    from ..units import to_si
+    from ..model.units import to_si
 
     return float(to_si(f"1 {disp}", unit, "display unit"))
 
@@ -254,7 +254,7 @@ def group_titles(circuit, groups: list[str]) -> dict[str, str]:
     dict
         Group -> title (``"pocv: pocv1, pocv2 (pocv)"``, ``"AFSMC gains"`` ...).
     """
-    from ..circuit import components
+    from ..model.circuit import components
 
     lib = components()
     by_group: dict[str, list[tuple[str, str]]] = {}
@@ -276,7 +276,7 @@ def group_titles(circuit, groups: list[str]) -> dict[str, str]:
 
 @lru_cache(maxsize=16)
 def _drawing(source: str, netlist: str) -> tuple[str | None, str]:
-    from ..circuit import load_circuit
+    from ..model.circuit import load_circuit
     from ..model.drawing import DotMissing, draw_circuit, to_svg
 
     try:

@@ -12,8 +12,8 @@ import datetime as _dt
 from html import escape
 from pathlib import Path
 
-from . import paper
-from ._atomic import write_text
+from .._atomic import write_text
+from . import claims as paper
 
 __all__ = ["write_report", "render"]
 
@@ -149,8 +149,8 @@ def _claims_table(outcomes: list[paper.Outcome]) -> str:
 
 def _circuits() -> str:
     """Each bundled circuit's drawing (inline SVG; the paper's cases run on eha-paper)."""
-    from .circuit import DEFAULT_CIRCUIT, list_circuits
-    from .model.drawing import DotMissing, draw_circuit, to_svg
+    from ..model.circuit import DEFAULT_CIRCUIT, list_circuits
+    from ..model.drawing import DotMissing, draw_circuit, to_svg
 
     names = [DEFAULT_CIRCUIT] + [c for c in list_circuits() if c != DEFAULT_CIRCUIT]
     figs = []

@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from . import _core
-from .simulate import Measurement
+from ..model import core as _core
+from .control import Measurement
 
 __all__ = ["builtin_controllers", "parameters", "PID", "Builtin", "check_controller_keys"]
 
@@ -229,7 +229,7 @@ class Builtin:
         """
         rc = _core.lib.eha_ctrl_step(self._c, C.byref(m), C.byref(self._u))
         if rc:
-            from .simulate import SimulationError
+            from .result import SimulationError
 
             raise SimulationError(f"controller {self.name} at t = {m.t:.6g} s: "
                                   f"{_core.status_name(rc)}", m.t)
@@ -276,7 +276,7 @@ def check_controller_keys(specs: list[str], controller: str | None, scenario,
     ValueError
         Naming the key, the controller it belongs to and the one run.
     """
-    from .scenario import BUILTIN_CONTROLLERS
+    from ..model.scenario import BUILTIN_CONTROLLERS
 
     run = controller or scenario["default_controller"]
     if run not in BUILTIN_CONTROLLERS:  # a Python controller reads no controller.* key

@@ -30,7 +30,7 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
-from . import _core
+from . import core as _core
 from .units import UnitError, to_si
 
 if sys.version_info >= (3, 11):
@@ -320,6 +320,6 @@ def add_cli(sub) -> None:
                       "report its size")
     c.add_argument("file", help="circuit TOML file or bundled name")
     c.set_defaults(func=_cmd_check)
-    from .model.drawing import add_circuit_cli
+    from .drawing import add_circuit_cli
 
     add_circuit_cli(cs)

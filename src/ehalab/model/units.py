@@ -44,7 +44,7 @@ def _registry():
 
 
 def __getattr__(name: str):
-    if name == "ureg":  # ``from ehalab.units import ureg`` still works
+    if name == "ureg":  # ``from ehalab.model.units import ureg`` still works
         return registry()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -298,6 +298,17 @@ def _angle_power(u) -> float:
     """Power of the radian in ``u`` expressed in root units (rev, deg, rpm: 1)."""
     return dict((1.0 * u).to_root_units().units._units).get("radian", 0)
 
+
+
+def angle_power(unit: str) -> float:
+    """Power of the radian in ``unit`` in root units (``rad/s``, ``rpm``: 1; ``Hz``: 0).
+
+    Parameters
+    ----------
+    unit : str
+        A pint unit (``""``: dimensionless, 0).
+    """
+    return _angle_power(_unit(unit))
 
 def _fmt(p: float) -> str:
     return str(int(p)) if float(p).is_integer() else f"{p:g}"
