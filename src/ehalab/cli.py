@@ -203,7 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_studio(sub)
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
-    for mod in ("model.circuit", "paper.reproduce", "fmi.export", "studies", "bench.league",
+    for mod in ("model.circuit", "model.drawing", "paper.reproduce", "fmi.export", "studies", "bench.league",
                 "analysis.linearize", "example"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])

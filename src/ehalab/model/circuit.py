@@ -320,6 +320,4 @@ def add_cli(sub) -> None:
                       "report its size")
     c.add_argument("file", help="circuit TOML file or bundled name")
     c.set_defaults(func=_cmd_check)
-    from .drawing import add_circuit_cli
-
-    add_circuit_cli(cs)
+    p.circuit_commands = cs  # model.drawing adds show and draw here (it imports this module)

@@ -433,12 +433,16 @@ def circuit_text(name_or_path: str) -> str:
     str
         The file's text (checked: a broken circuit is refused with its message).
     """
-    from .circuit import _bundled, load_circuit
+    from importlib import resources
+
+    from .circuit import list_circuits, load_circuit
 
     load_circuit(name_or_path)  # the same checks and "did you mean" as everywhere else
-    bundled = _bundled()
-    p = bundled.get(str(name_or_path), Path(str(name_or_path)))
-    return p.read_text(encoding="utf-8")
+    name = str(name_or_path)
+    if name in list_circuits():
+        return (resources.files("ehalab") / "circuits" / f"{name}.toml").read_text(
+            encoding="utf-8")
+    return Path(name).read_text(encoding="utf-8")
 
 
 def _cmd_show(a) -> int:
@@ -461,15 +465,18 @@ def _cmd_draw(a) -> int:
     return 0
 
 
-def add_circuit_cli(cs) -> None:
-    """Register ``ehalab circuit show`` and ``ehalab circuit draw`` on the ``circuit``
-    subparsers.
+def add_cli(sub) -> None:
+    """Register ``ehalab circuit show`` and ``ehalab circuit draw`` beside ``circuit check``
+    (:func:`ehalab.model.circuit.add_cli` made the ``circuit`` command).
 
     Parameters
     ----------
-    cs : argparse._SubParsersAction
-        The subparsers of ``ehalab circuit``.
+    sub : argparse._SubParsersAction
+        The ``ehalab`` command's subparsers.
     """
+    cs = getattr(sub.choices.get("circuit"), "circuit_commands", None)
+    if cs is None:  # pragma: no cover - registered before model.circuit's commands
+        return
     c = cs.add_parser("show", help="print a circuit's TOML (to copy and edit)")
     c.add_argument("circuit", help="bundled name (ehalab circuits) or circuit file")
     c.set_defaults(func=_cmd_show)
