@@ -149,10 +149,12 @@ class _Progress:
         return (f"reproduce [{'#' * fill}{'.' * (24 - fill)}] runs {i}/{n}, figures {figs}, "
                 f"range runs {self.ranges} ({time.perf_counter() - self.t0:.0f} s)")
 
-    def close(self) -> None:
-        """Write the log (atomically; also after an error or Ctrl-C) and end the bar."""
+    def close(self, write: bool = True) -> None:
+        """End the bar and write the log (atomically; also after an error)."""
         if self.enabled:
             print(("\r" if self.tty else "") + self.bar(), file=sys.stderr, flush=True)
+        if not write:
+            return
         try:
             write_text(self.log, "\n".join(self.lines) + "\n")
         except OSError:  # pragma: no cover - the folder went away; the run's error matters
@@ -441,8 +443,13 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
     bar = _Progress(progress, out / "reproduce.log")
     try:
         summary = _reproduce(out, names, bar, formats, dpi, ranges, t_start)
-    finally:
-        bar.close()
+    except Exception:
+        bar.close()  # an error: the log says how far it got
+        raise
+    except BaseException:  # Ctrl-C, SIGTERM: stop at once, write nothing more
+        bar.close(write=False)
+        raise
+    bar.close()
     return summary
 
 
