@@ -290,7 +290,6 @@ def draw_circuit(circuit) -> Drawing:
         Laid out by Graphviz, symbols by :mod:`ehalab.model.symbols`.
     """
     from .circuit import load_circuit
-    from .symbols import symbol
 
     if isinstance(circuit, (str, Path)):
         circuit = load_circuit(circuit)
@@ -314,55 +313,68 @@ def draw_circuit(circuit) -> Drawing:
     # subgraphs (the rank=same group) come first in "objects"; edges name nodes by _gvid
     objs = {o["_gvid"]: o for o in lay.get("objects", []) if "pos" in o and "nodes" not in o}
     for e in lay.get("edges", []):
-        style = e.get("comment", "work")
-        toks = e["pos"].split()
-        pts = [pt(p) for p in toks if not p.startswith(("s,", "e,"))]
-        d.items.append(("curve", pts, style))
-        for tok in toks:  # where dot left room for an arrowhead: the line goes on to the port
-            if tok.startswith(("s,", "e,")):
-                end = pts[0] if tok[0] == "s" else pts[-1]
-                d.items.append(("line", [end, pt(tok[2:])], style))
-        if style == "signal":  # an input's arrow points into the component
-            head = pts[-1] if objs[e["tail"]]["name"].startswith("n:@") else pts[0]
-            prev = pts[-2] if head is pts[-1] else pts[1]
-            d.items.append(("arrow", prev, head))
-        if e.get("label") and e.get("lp"):
-            d.items.append(("text", pt(e["lp"]), e["label"], 7.5, "middle"))
+        _draw_edge(d, e, objs, pt)
     for o in objs.values():
-        name = o["name"]
-        cx, cy = pt(o["pos"])
-        if name.startswith("n:") and name[2:] in info["junctions"]:
-            node = name[2:]
-            vol = info["junctions"][node]["volume"]
-            d.nodes.append(node)
-            tip = f"node {node}" + (f": its volume is component {vol} (pressure state)"
-                                    if vol else "")
-            d.items.append(("group", vol or f"node:{node}", tip))
-            d.items.append(("circle", (cx, cy), 3.2, "#111"))
-            if o.get("xlp"):
-                d.items.append(("text", pt(o["xlp"]), node, 8.5, "middle", "bold"))
-            d.items.append(("end",))
-            if vol:
-                d.components[vol] = "volume"
-                d.boxes[vol] = (cx - 3.2, cy - 3.2, 6.4, 6.4)
-                d.ports[vol] = {"n": (cx, cy)}
-        elif name.startswith("n:"):
-            d.items.append(("text", (cx, cy + 3), o.get("label", ""), 7.5, "middle"))
-        else:
-            comp = name[2:]
-            c = info["comps"][comp]
-            w, h = sum(c["sym"].cells), c["sym"].height
-            box = (cx - w / 2, cy - h / 2, w, h)
-            d.components[comp] = c["cls"]
-            d.boxes[comp] = box
-            d.ports[comp] = {p: _port_xy(box, c["sym"].cells, cell, side)
-                             for p, (cell, side) in c["ports"].items()}
-            d.items.append(("group", comp, f"{comp} ({c['cls']}): {c['doc']}"))
-            d.items.extend(symbol(c["cls"], box, c["sym"].cells, c["ports"]))
-            if o.get("xlp"):
-                d.items.append(("text", pt(o["xlp"]), comp, 8.0, "middle"))
-            d.items.append(("end",))
+        _draw_object(d, o, info, pt)
     return d
+
+
+def _draw_edge(d: Drawing, e: dict, objs: dict, pt) -> None:
+    """One of dot's edges: its Bezier curve, the straight piece to the port where dot left
+    room for an arrowhead, an input's arrow, a two-port node's name."""
+    style = e.get("comment", "work")
+    toks = e["pos"].split()
+    pts = [pt(p) for p in toks if not p.startswith(("s,", "e,"))]
+    d.items.append(("curve", pts, style))
+    for tok in toks:
+        if tok.startswith(("s,", "e,")):
+            end = pts[0] if tok[0] == "s" else pts[-1]
+            d.items.append(("line", [end, pt(tok[2:])], style))
+    if style == "signal":  # an input's arrow points into the component
+        head = pts[-1] if objs[e["tail"]]["name"].startswith("n:@") else pts[0]
+        prev = pts[-2] if head is pts[-1] else pts[1]
+        d.items.append(("arrow", prev, head))
+    if e.get("label") and e.get("lp"):
+        d.items.append(("text", pt(e["lp"]), e["label"], 7.5, "middle"))
+
+
+def _draw_object(d: Drawing, o: dict, info: dict, pt) -> None:
+    """One of dot's nodes: a named junction (with its volume), an input's text, or a
+    component's symbol in its box."""
+    from .symbols import symbol
+
+    name = o["name"]
+    cx, cy = pt(o["pos"])
+    if name.startswith("n:") and name[2:] in info["junctions"]:
+        node = name[2:]
+        vol = info["junctions"][node]["volume"]
+        d.nodes.append(node)
+        tip = f"node {node}" + (f": its volume is component {vol} (pressure state)"
+                                if vol else "")
+        d.items += [("group", vol or f"node:{node}", tip), ("circle", (cx, cy), 3.2, "#111")]
+        if o.get("xlp"):
+            d.items.append(("text", pt(o["xlp"]), node, 8.5, "middle", "bold"))
+        d.items.append(("end",))
+        if vol:
+            d.components[vol] = "volume"
+            d.boxes[vol] = (cx - 3.2, cy - 3.2, 6.4, 6.4)
+            d.ports[vol] = {"n": (cx, cy)}
+    elif name.startswith("n:"):
+        d.items.append(("text", (cx, cy + 3), o.get("label", ""), 7.5, "middle"))
+    else:
+        comp = name[2:]
+        c = info["comps"][comp]
+        w, h = sum(c["sym"].cells), c["sym"].height
+        box = (cx - w / 2, cy - h / 2, w, h)
+        d.components[comp] = c["cls"]
+        d.boxes[comp] = box
+        d.ports[comp] = {p: _port_xy(box, c["sym"].cells, cell, side)
+                         for p, (cell, side) in c["ports"].items()}
+        d.items.append(("group", comp, f"{comp} ({c['cls']}): {c['doc']}"))
+        d.items.extend(symbol(c["cls"], box, c["sym"].cells, c["ports"]))
+        if o.get("xlp"):
+            d.items.append(("text", pt(o["xlp"]), comp, 8.0, "middle"))
+        d.items.append(("end",))
 
 
 def to_svg(d: Drawing) -> str:
