@@ -57,6 +57,11 @@ def test_set_for_another_controller_is_an_error(capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "controller.pid.kp" in err and "afsmc" in err and "-c pid" in err
+    assert "a controller.afsmc.* key" in err  # afsmc has no kp: no made-up key suggested
+    assert main(["run", "case3-sine", "-c", "afsmc", "--set", "controller.asmc.lambda=5"]) == 2
+    assert "set controller.afsmc.lambda or run -c asmc" in capsys.readouterr().err
+    assert main(["linearize", "case1-step-100kg", "-c", "afsmc", "--set",
+                 "controller.pid.kp=1rpm/mm"]) == 2
     # the scenario's own controller counts when -c is not given (case3-sine: afsmc)
     assert main(["run", "case3-sine", "--set", "controller.pid.kp=50rpm/mm"]) == 2
     capsys.readouterr()

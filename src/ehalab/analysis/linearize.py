@@ -563,6 +563,9 @@ def bode_figure(sys: Any, outputs: tuple[str, ...] = ("x", "p1")):
 
 
 def _cmd_linearize(a) -> int:
+    from ..sim.controllers import check_controller_keys
+
+    check_controller_keys(a.set, a.controller, load_scenario(a.scenario))
     sys = linearize(a.scenario, a.at, controller=a.controller, overrides=a.set)
     op = sys.operating_point
     print(op.describe())

@@ -276,7 +276,7 @@ def check_controller_keys(specs: list[str], controller: str | None, scenario,
     ValueError
         Naming the key, the controller it belongs to and the one run.
     """
-    from ..model.scenario import BUILTIN_CONTROLLERS
+    from ..model.scenario import BUILTIN_CONTROLLERS, schema
 
     run = controller or scenario["default_controller"]
     if run not in BUILTIN_CONTROLLERS:  # a Python controller reads no controller.* key
@@ -285,6 +285,8 @@ def check_controller_keys(specs: list[str], controller: str | None, scenario,
         key = spec.split("=", 1)[0].strip()
         parts = key.split(".")
         if len(parts) > 2 and parts[0] == "controller" and parts[1] != run:
+            same = f"controller.{run}.{'.'.join(parts[2:])}"
+            own = same if same in schema(scenario.circuit) else f"a controller.{run}.* key"
             raise ValueError(f"{option} {key}: the run uses the {run} controller, so a "
-                             f"controller.{parts[1]}.* key changes nothing; set "
-                             f"controller.{run}.{parts[2]} or run -c {parts[1]}")
+                             f"controller.{parts[1]}.* key changes nothing; set {own} or "
+                             f"run -c {parts[1]}")
