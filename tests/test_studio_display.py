@@ -49,6 +49,9 @@ def test_widgets_by_kind():
     assert w["controller.afsmc.freeze_on_saturation"] == "switch"
     assert w["plant.initial.equilibrium"] == "switch"
     assert w["sim.max_steps"] == "stepper" and w["sensor.seed"] == "stepper"
+    assert w["controller.afsmc.harmonics"] == "stepper" and w["controller.mpc.horizon"] == "stepper"
+    assert w["controller.mpc.preview"] == "stepper"
+    assert w["plant.pocv.pilot_ratio"] == "number"  # whole-numbered default, not a count
     assert w["sim.solver"] == "menu" and w["reference.kind"] == "menu"
     assert w["reference.values"] == "list"
     assert w["plant.fluid.air_fraction"] == "number"  # a fraction on [0, 1], not a flag

@@ -116,10 +116,12 @@ def label(key: str, group: str) -> str:
 
 
 _FLAG = re.compile(r"^\s*[01]\s*[:=]")
+_COUNT = re.compile(r"\(integer|\bnumber (n )?of\b")
 
 
 def widget(k) -> str:
-    """How the page edits key ``k``: ``switch`` (a 0/1 flag), ``stepper`` (an integer),
+    """How the page edits key ``k``: ``switch`` (a 0/1 flag), ``stepper`` (an integer, or a
+    whole-numbered count such as ``harmonics`` or the MPC's ``horizon``),
     ``menu`` (a text with choices), ``list``, ``text`` or ``number`` (slider + field).
 
     Parameters
@@ -141,6 +143,9 @@ def widget(k) -> str:
     if (k.kind == "float" and not k.unit and k.lo == 0 and k.hi == 1
             and k.default in (0.0, 1.0) and _FLAG.match(k.doc or "")):
         return "switch"
+    if (k.kind == "float" and not k.unit and _COUNT.search(k.doc or "")
+            and all(isinstance(v, float) and v.is_integer() for v in (k.lo, k.hi, k.default))):
+        return "stepper"  # a count the C controller checks is whole (harmonics, MPC horizon)
     return "number"
 
 
