@@ -18,8 +18,8 @@ MODULES = ["ehalab", "ehalab.model.scenario", "ehalab.sim.simulate", "ehalab.ana
            "ehalab.paper.report", "ehalab.paper.reproduce", "ehalab.paper.claims",
            "ehalab.reference.refmodel", "ehalab.cli", "ehalab.model.circuit",
            "ehalab.analysis.summary", "ehalab.studio", "ehalab.sim.result", "ehalab.sim.control",
-           "ehalab.sim.plant", "ehalab.sim.fmu_plant", "ehalab.model.drawing", "ehalab.model.symbols",
-           "ehalab.studio.display"]
+           "ehalab.sim.plant", "ehalab.sim.fmu_plant", "ehalab.sim.loop", "ehalab.model.drawing",
+           "ehalab.model.symbols", "ehalab.studio.display"]
 
 
 def _public():
