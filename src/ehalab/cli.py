@@ -12,6 +12,14 @@ import sys
 __all__ = ["main"]
 
 
+def _no_window(a: argparse.Namespace, option: str) -> None:
+    from .sim.runplot import has_display
+
+    if not has_display():  # before the run: say so now, not after it
+        raise ValueError("no display to open a window on (DISPLAY is not set): write the "
+                         f"plot to a file with {option} FIG.png (or .pdf, .svg)")
+
+
 def _cmd_run(a: argparse.Namespace) -> int:
     from .model.scenario import load_scenario
     from .sim.result import check_output_path
@@ -19,6 +27,10 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
     if a.output:  # before any work: an unwritable -o must not cost a run
         check_output_path(a.output)
+    if a.plot == "":
+        _no_window(a, "--plot")
+    from .sim.controllers import check_controller_keys
+
     sc = load_scenario(a.scenario, a.set)
     if a.replay:
         from .model.datafile import read_data, replay_scenario
@@ -28,6 +40,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
         a.controller = a.controller or "openloop"
         for note in data.notes:
             print(f"{a.replay}: {note}")
+    check_controller_keys(a.set, a.controller, sc)
     try:
         if a.plant_fmu:
             bad = [m for m in (a.map or []) if "=" not in m]
@@ -79,6 +92,8 @@ def _cmd_plot(a: argparse.Namespace) -> int:
 
     if a.output:
         check_figure_path(a.output)
+    else:
+        _no_window(a, "-o")
     data, units, title = read_run(a.run)
     _plot_out(data, _signals(a.signals), a.output, title or a.run, units)
     return 0
@@ -111,7 +126,9 @@ def _cmd_keys(a: argparse.Namespace) -> int:
     if not keys:
         import difflib
 
-        near = difflib.get_close_matches(a.prefix, list(schema(a.circuit)), n=3)
+        names = list(schema(a.circuit))
+        groups = {".".join(k.split(".")[:n]) for k in names for n in (1, 2, 3)}
+        near = difflib.get_close_matches(a.prefix, sorted(groups | set(names)), n=3)
         hint = f" (did you mean {', '.join(near)}?)" if near else ""
         raise ValueError(f"no scenario key starts with {a.prefix!r}{hint}; `ehalab keys` lists "
                          "them all")
@@ -142,10 +159,12 @@ def _add_studio(sub) -> None:
 
 
 def _add_run(sub) -> None:
+    from .model.scenario import BUILTIN_CONTROLLERS
+
     p = sub.add_parser("run", help="run one scenario and write its time series")
     p.add_argument("scenario", help="bundled scenario name or TOML path")
     p.add_argument("--controller", "-c", default=None,
-                   help="built-in name (openloop, pid, smc, asmc, afsmc, adrc, arc, vffpi, mpc) or "
+                   help=f"built-in name ({', '.join(BUILTIN_CONTROLLERS)}) or "
                         "path/file.py:Class")
     p.add_argument("--set", "-s", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario key, units accepted (plant.load.mass=130kg)")
@@ -196,8 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_studio(sub)
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
-    for mod in ("model.circuit", "paper.reproduce", "fmi.export", "studies", "bench.league",
-                "analysis.linearize", "example", "analysis.fit_cli", "analysis.excite"):
+    for mod in ("model.circuit", "model.drawing", "paper.reproduce", "fmi.export", "studies",
+                "bench.league", "analysis.linearize", "example", "analysis.fit_cli", "analysis.excite"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])
         except ImportError:

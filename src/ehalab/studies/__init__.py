@@ -21,7 +21,7 @@ May import: ``ehalab.paper`` (the report's style), ``ehalab.analysis``, ``ehalab
 
 from __future__ import annotations
 
-from ._batch import METRIC_UNITS, METRICS, batch_run, prepare
+from ._batch import METRIC_UNITS, METRICS, batch_run, objective_text, prepare
 from ._common import StudyResult, TuneResult
 from ._exec import EXECUTORS, SerialExecutor, StudyInterrupted, cpu_count, open_executor
 from ._lock import StudyLockedError
@@ -45,7 +45,8 @@ __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_res
            "METRICS", "METRIC_UNITS", "Axis", "Dist", "TuneParam", "parse_vary", "parse_dist",
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
            "SerialExecutor", "EXECUTORS", "StudyExistsError", "StudyLockedError",
-           "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count"]
+           "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count",
+           "objective_text"]
 
 
 def add_cli(subparsers) -> None:

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..model import core as _core
 from ..model.scenario import Scenario, ScenarioError, load_scenario
-from ._batch import METRICS, Task, run_task
+from ._batch import METRICS, Task, objective_text, run_task
 from ._exec import (
     Progress,
     StudyInterrupted,
@@ -128,9 +128,12 @@ class TuneResult(StudyResult):
             out.append(f"{k} = {text}")
         return ", ".join(out)
 
+    def objective_text(self) -> str:
+        """The best objective with its unit (``itae = 0.00123 m*s**2``)."""
+        return objective_text(self.spec["objective"], self.best_value)
+
     def summary(self) -> str:
-        return (super().summary() + f"\nbest {self.spec['objective']} = {self.best_value:.6g}"
-                f" at {self.best_text()}")
+        return super().summary() + f"\nbest {self.objective_text()} at {self.best_text()}"
 
     def best_scenario(self):
         """The first tuned scenario with the best parameters, in the users' units.
