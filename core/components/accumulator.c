@@ -97,7 +97,14 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 }
 
 const eha_comp_class eha_comp_accumulator = {
-    "accumulator", "gas-charged accumulator (polytropic gas, pre-charge), the circuit's low-pressure reference",
-    params, NP, ports, 1, states, 1, quads, 1, outputs, 3,
-    1, 0, 1, setup, eha_potential_state, NULL, rates, init, check, output, jacobian,
+    .name = "accumulator",
+    .doc = "gas-charged accumulator (polytropic gas, pre-charge), the circuit's low-pressure reference",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 1,
+    .states = states, .n_states = 1,
+    .quads = quads, .n_quads = 1,
+    .outputs = outputs, .n_outputs = 3,
+    .defines = 1, .is_reference = 1,
+    .setup = setup, .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
+    .output = output, .jacobian = jacobian,
 };

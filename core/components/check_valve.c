@@ -42,8 +42,11 @@ void eha_check_valve_jacobian(const eha_inst *c, const eha_eval *e, const double
 }
 
 const eha_comp_class eha_comp_check_valve = {
-    "check_valve", "check valve with cracking pressure",
-    params, NP, eha_check_valve_ports, 2, NULL, 0, eha_check_valve_quads, 1, eha_check_valve_outputs, 2,
-    0, 0, 0, NULL, NULL, eha_check_valve_flows, NULL, NULL, NULL, eha_flow_output,
-    eha_check_valve_jacobian,
+    .name = "check_valve",
+    .doc = "check valve with cracking pressure",
+    .params = params, .n_params = NP,
+    .ports = eha_check_valve_ports, .n_ports = 2,
+    .quads = eha_check_valve_quads, .n_quads = 1,
+    .outputs = eha_check_valve_outputs, .n_outputs = 2,
+    .flows = eha_check_valve_flows, .output = eha_flow_output, .jacobian = eha_check_valve_jacobian,
 };

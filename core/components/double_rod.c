@@ -24,8 +24,12 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 }
 
 const eha_comp_class eha_comp_double_rod = {
-    "double_rod_cylinder", "double-rod (symmetric) cylinder: chambers with dead volumes, leakage, friction, end stops",
-    eha_cylinder_param_table, EHA_CYL_NP, ports, 3, NULL, 0, quads, 1, outputs, 4,
-    0, 0, 0, setup, NULL, flows, NULL, eha_cylinder_init, eha_cylinder_check, eha_cylinder_output,
-    eha_cylinder_jacobian,
+    .name = "double_rod_cylinder",
+    .doc = "double-rod (symmetric) cylinder: chambers with dead volumes, leakage, friction, end stops",
+    .params = eha_cylinder_param_table, .n_params = EHA_CYL_NP,
+    .ports = ports, .n_ports = 3,
+    .quads = quads, .n_quads = 1,
+    .outputs = outputs, .n_outputs = 4,
+    .setup = setup, .flows = flows, .init = eha_cylinder_init, .check = eha_cylinder_check,
+    .output = eha_cylinder_output, .jacobian = eha_cylinder_jacobian,
 };

@@ -67,7 +67,13 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 }
 
 const eha_comp_class eha_comp_mass = {
-    "mass", "moving mass with an external force opposing extension",
-    params, NP, ports, 2, states, 2, NULL, 0, outputs, 3,
-    1, 0, 0, NULL, eha_potential_state, NULL, rates, init, check, output, jacobian,
+    .name = "mass",
+    .doc = "moving mass with an external force opposing extension",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 2,
+    .states = states, .n_states = 2,
+    .outputs = outputs, .n_outputs = 3,
+    .defines = 1,
+    .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
+    .output = output, .jacobian = jacobian,
 };

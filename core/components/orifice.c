@@ -56,7 +56,11 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
 }
 
 const eha_comp_class eha_comp_orifice = {
-    "orifice", "turbulent orifice, regularised near zero pressure drop",
-    params, NP, ports, 2, NULL, 0, quads, 1, outputs, 2,
-    0, 0, 0, setup, NULL, flows, NULL, NULL, NULL, eha_flow_output, jacobian,
+    .name = "orifice",
+    .doc = "turbulent orifice, regularised near zero pressure drop",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 2,
+    .quads = quads, .n_quads = 1,
+    .outputs = outputs, .n_outputs = 2,
+    .setup = setup, .flows = flows, .output = eha_flow_output, .jacobian = jacobian,
 };

@@ -78,7 +78,11 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
 }
 
 const eha_comp_class eha_comp_pocv = {
-    "pocv", "pilot-operated check valve with pilot area ratio",
-    params, NP, ports, 3, NULL, 0, quads, 1, outputs, 2,
-    0, 0, 0, NULL, NULL, flows, NULL, NULL, NULL, eha_flow_output, jacobian,
+    .name = "pocv",
+    .doc = "pilot-operated check valve with pilot area ratio",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 3,
+    .quads = quads, .n_quads = 1,
+    .outputs = outputs, .n_outputs = 2,
+    .flows = flows, .output = eha_flow_output, .jacobian = jacobian,
 };

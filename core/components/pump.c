@@ -69,7 +69,11 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 }
 
 const eha_comp_class eha_comp_pump = {
-    "pump", "fixed-displacement bidirectional pump with volumetric efficiency and laminar leakage",
-    params, NP, ports, 3, NULL, 0, quads, 3, outputs, 4,
-    0, 0, 0, setup, NULL, flows, NULL, NULL, NULL, output, jacobian,
+    .name = "pump",
+    .doc = "fixed-displacement bidirectional pump with volumetric efficiency and laminar leakage",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 3,
+    .quads = quads, .n_quads = 3,
+    .outputs = outputs, .n_outputs = 4,
+    .setup = setup, .flows = flows, .output = output, .jacobian = jacobian,
 };

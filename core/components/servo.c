@@ -79,7 +79,13 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 }
 
 const eha_comp_class eha_comp_servo = {
-    "servo", "servo motor speed loop (ideal / first / second order) with speed limit",
-    params, NP, ports, 2, states, 2, NULL, 0, outputs, 1,
-    2, 1, 0, setup, potential, flows, NULL, init, NULL, output, jacobian,
+    .name = "servo",
+    .doc = "servo motor speed loop (ideal / first / second order) with speed limit",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 2,
+    .states = states, .n_states = 2,
+    .outputs = outputs, .n_outputs = 1,
+    .defines = 2, .states_last = 1,
+    .setup = setup, .potential = potential, .flows = flows, .init = init, .output = output,
+    .jacobian = jacobian,
 };

@@ -42,7 +42,12 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 }
 
 const eha_comp_class eha_comp_supply = {
-    "supply", "constant-pressure supply",
-    params, NP, ports, 1, NULL, 0, quads, 2, outputs, 3,
-    1, 0, 0, NULL, eha_potential_param, NULL, rates, NULL, NULL, output, jacobian,
+    .name = "supply",
+    .doc = "constant-pressure supply",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 1,
+    .quads = quads, .n_quads = 2,
+    .outputs = outputs, .n_outputs = 3,
+    .defines = 1,
+    .potential = eha_potential_param, .rates = rates, .output = output, .jacobian = jacobian,
 };

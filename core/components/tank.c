@@ -26,7 +26,10 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 }
 
 const eha_comp_class eha_comp_tank = {
-    "tank", "reservoir at a fixed pressure",
-    params, NP, ports, 1, NULL, 0, NULL, 0, NULL, 0,
-    1, 0, 1, setup, eha_potential_param, NULL, NULL, init, NULL, NULL, NULL,
+    .name = "tank",
+    .doc = "reservoir at a fixed pressure",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 1,
+    .defines = 1, .is_reference = 1,
+    .setup = setup, .potential = eha_potential_param, .init = init,
 };

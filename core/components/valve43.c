@@ -126,7 +126,11 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 }
 
 const eha_comp_class eha_comp_valve43 = {
-    "valve43", "4/3 proportional valve (critically centred, datasheet parameters, 2nd-order spool)",
-    params, NP, ports, 5, states, 2, NULL, 0, outputs, 4,
-    0, 0, 0, setup, NULL, flows, NULL, init, NULL, output, jacobian,
+    .name = "valve43",
+    .doc = "4/3 proportional valve (critically centred, datasheet parameters, 2nd-order spool)",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 5,
+    .states = states, .n_states = 2,
+    .outputs = outputs, .n_outputs = 4,
+    .setup = setup, .flows = flows, .init = init, .output = output, .jacobian = jacobian,
 };

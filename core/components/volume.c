@@ -127,7 +127,14 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 }
 
 const eha_comp_class eha_comp_volume = {
-    "volume", "hydraulic volume node: pressure state of a line or chamber node",
-    params, NP, ports, 1, states, 1, quads, 1, outputs, 2,
-    1, 0, 0, NULL, eha_potential_state, NULL, rates, init, check, output, jacobian,
+    .name = "volume",
+    .doc = "hydraulic volume node: pressure state of a line or chamber node",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 1,
+    .states = states, .n_states = 1,
+    .quads = quads, .n_quads = 1,
+    .outputs = outputs, .n_outputs = 2,
+    .defines = 1,
+    .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
+    .output = output, .jacobian = jacobian,
 };
