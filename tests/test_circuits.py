@@ -20,7 +20,7 @@ from ehalab.scenario import ScenarioError, list_scenarios
 from ehalab.simulate import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
-BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-paper", "valve-cylinder"]
+BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-drive", "eha-paper", "valve-cylinder"]
 
 
 def _areas(v):
@@ -339,7 +339,8 @@ def test_studies_take_the_circuit_keys():
 
 
 @pytest.mark.parametrize("scenario", ["eha-paper-openloop", "eha-accumulator-openloop",
-                                      "eha-double-rod-openloop", "valve-cylinder-openloop"])
+                                      "eha-double-rod-openloop", "valve-cylinder-openloop",
+                                      "eha-drive-openloop", "eha-drive-inductance"])
 def test_component_transcription_matches_the_c_components(scenario):
     from ehalab.refcircuit import CircuitRHS
 
@@ -347,6 +348,13 @@ def test_component_transcription_matches_the_c_components(scenario):
           "plant.cylinder.static_friction": "80 N"}
     if "paper" in scenario:
         ov.update({"plant.pocv.pilot_ratio": 3.0, "plant.servo.natural_frequency": "200 rad/s"})
+    if "drive" in scenario:  # the limits, the case drain and the fill band all reached
+        ov.update({"plant.pump.external_leakage_coefficient": 1e-12,
+                   "plant.pump.fill_pressure": "1.2 bar", "plant.motor.current_limit": "12 A",
+                   "plant.motor.bus_voltage": "60 V"})
+    if scenario == "eha-drive-inductance":
+        scenario = "eha-drive-openloop"
+        ov.update({"plant.motor.inductance": "10 mH"})
     sc = ehalab.load_scenario(scenario, ov)
     core = CoreRHS(sc)
     py = CircuitRHS(sc.circuit, sc.values)

@@ -73,6 +73,10 @@ RUNS = [
     ("eha-accumulator-step", "pid", []),
     ("valve-cylinder-step", "pid", []),
     ("valve-cylinder-openloop", "openloop", []),
+    ("eha-drive-openloop", "openloop", ["plant.motor.current_limit=12", "plant.motor.bus_voltage=60",
+                                        "plant.pump.external_leakage_coefficient=1e-12",
+                                        "plant.pump.fill_pressure=1.2bar"]),
+    ("eha-drive-sine", "afsmc", ["plant.motor.inductance=10mH", "plant.motor.bus_voltage=120"]),
 ]
 
 

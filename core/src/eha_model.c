@@ -92,7 +92,7 @@ int eha_model_output_index(const eha_model *m, const char *name)
 
 static const char *port_type_name(int t)
 {
-    return t == EHA_PORT_HYD ? "hydraulic" : (t == EHA_PORT_MECH ? "mechanical" : "signal");
+    return t == EHA_PORT_HYD ? "hydraulic" : (t == EHA_PORT_MECH ? "mechanical" : (t == EHA_PORT_ROT ? "rotational" : "signal"));
 }
 
 /* out = a sep b (sep 0: none); -1 when it does not fit EHA_NAMELEN */
@@ -141,9 +141,9 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
                     return err_at(err, en, EHA_ERR_USAGE,
                                   "node %s: both %s and %s define its %s (one volume, tank, "
                                   "accumulator or supply per hydraulic node; one mass per "
-                                  "mechanical node; one driver per signal)",
+                                  "mechanical node; one motor per shaft; one driver per signal)",
                                   m->node_name[n], m->comp[definer[n]].name, c->name,
-                                  t == EHA_PORT_HYD ? "pressure" : (t == EHA_PORT_MECH ? "motion" : "value"));
+                                  t == EHA_PORT_HYD ? "pressure" : (t == EHA_PORT_SIG ? "value" : "motion"));
                 definer[n] = i;
             }
         }
@@ -173,8 +173,9 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
             return err_at(err, en, EHA_ERR_USAGE, "node %s: %s", m->node_name[i],
                           m->node_type[i] == EHA_PORT_HYD
                               ? "hydraulic node with no volume (connect a volume, tank, accumulator or supply)"
-                              : (m->node_type[i] == EHA_PORT_MECH ? "mechanical node with no mass"
-                                                                  : "signal with no driver (a servo output or an input @u, @f)"));
+                              : m->node_type[i] == EHA_PORT_MECH ? "mechanical node with no mass"
+                              : m->node_type[i] == EHA_PORT_ROT ? "shaft with no motor"
+                                                               : "signal with no driver (a servo output or an input @u, @f)");
     }
     /* parameters: union of the keys, in component order */
     m->n_param = 0;
@@ -725,7 +726,7 @@ int eha_model_initial_state(const eha_model *m, double t0, const double *in, dou
     e.s[0] = in[EHA_IN_U];
     e.s[1] = in[EHA_IN_F];
     for (i = 0; i < m->n_state; ++i) y[i] = 0.0;
-    for (pass = 0; pass < 2; ++pass) {
+    for (pass = 0; pass < 4; ++pass) {
         for (i = 0; i < m->n_comp; ++i) {
             const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
             if (cl->init && (rc = cl->init(&m->comp[i], &e, y, pass)) != EHA_OK) return rc;

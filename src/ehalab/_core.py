@@ -105,7 +105,7 @@ def status_name(rc: int) -> str:
 
 
 #: port types of the component library (eha_port_type)
-PORT_TYPES = ("hydraulic", "mechanical", "signal")
+PORT_TYPES = ("hydraulic", "mechanical", "signal", "rotational")
 #: eha_sizeof kinds
 SIZEOF_MODEL, SIZEOF_SOLVER, SIZEOF_SIGNAL, SIZEOF_CTRL, SIZEOF_SIM, SIZEOF_MEAS = range(6)
 

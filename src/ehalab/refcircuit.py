@@ -6,7 +6,7 @@ to cross-check the C components (tests/test_circuits.py) the way
 
 Only the circuit's structure (the netlist) and the parameter values come from
 ehalab; the state layout follows the documented rule (dynamic states in
-component order, servo states last, then the quadratures), named
+component order, servo and motor states last, then the quadratures), named
 ``<component>_<state>`` as the core names them before aliases.
 """
 
@@ -30,12 +30,15 @@ _LAYOUT = {
     "pocv": ([], ["vol"], False), "check_valve": ([], ["vol"], False),
     "relief": ([], ["vol"], False), "orifice": ([], ["vol"], False),
     "valve43": (["spool", "spool_rate"], [], False),
+    "motor": (["omega", "z", "i"], ["e_el", "e_regen"], True),
+    "shaft_pump": ([], ["vol", "vol_abs", "energy", "vol_drain"], False),
 }
 _PORTS = {"volume": ["n"], "tank": ["n"], "accumulator": ["n"], "supply": ["n"],
           "pump": ["a", "b", "shaft"], "servo": ["in", "out"], "mass": ["rod", "force"],
           "cylinder": ["a", "b", "rod"], "double_rod_cylinder": ["a", "b", "rod"],
           "pocv": ["line", "low", "pilot"], "check_valve": ["in", "out"],
-          "relief": ["in", "out"], "orifice": ["a", "b"], "valve43": ["p", "t", "a", "b", "cmd"]}
+          "relief": ["in", "out"], "orifice": ["a", "b"], "valve43": ["p", "t", "a", "b", "cmd"],
+          "motor": ["in", "shaft"], "shaft_pump": ["a", "b", "shaft", "drain"]}
 
 
 def _s(z: float) -> float:
@@ -120,9 +123,15 @@ class CircuitRHS:
                 uc = min(max(s[po["in"]], -par["max_speed"]), par["max_speed"])
                 dynamic = par["natural_frequency"] > 0 or par["time_constant"] > 0
                 s[po["out"]] = y[ix[f"{name}_omega"]] if dynamic else uc
+            elif cls == "motor":
+                v[po["shaft"]] = y[ix[f"{name}_omega"]]
         # flows, volumes, forces
         for cls, name, par, po in self.comps:
-            if cls == "pump":
+            if cls == "shaft_pump":
+                _shaft_pump(par, po, p, v, dy, [ix[f"{name}_{k}"] for k in
+                                                ("vol", "vol_abs", "energy", "vol_drain")],
+                            lambda d, k, val: add({"q": q, "f": force}[d], k, val))
+            elif cls == "pump":
                 dp = p[po["a"]] - p[po["b"]]
                 qp = par["volumetric_efficiency"] * par["displacement"] / (2 * math.pi) \
                     * s[po["shaft"]] - par["leakage_coefficient"] * dp
@@ -240,8 +249,64 @@ class CircuitRHS:
             elif cls == "supply":
                 qs = -q.get(po["n"], 0.0)
                 dy[ix[f"{name}_vol"]], dy[ix[f"{name}_energy"]] = qs, qs * par["pressure"]
+            elif cls == "motor":
+                _motor(par, po, y, dy, s, force.get(po["shaft"], 0.0),
+                       [ix[f"{name}_{k}"] for k in ("omega", "z", "i", "e_el", "e_regen")])
             elif cls == "mass":
                 n = po["rod"]
                 dy[ix[f"{name}_x"]] = v[n]
                 dy[ix[f"{name}_v"]] = (force.get(n, 0.0) - s[po["force"]]) / par["mass"]
         return dy
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    return min(max(x, lo), hi)
+
+
+def _motor(par, po, y, dy, s, torque, ix):
+    """The servo drive of docs/model.md [D1]-[D4]: shaft, PI speed loop, current, limits."""
+    kt, r, ind, imax, vb = (par[k] for k in ("torque_constant", "resistance", "inductance",
+                                             "current_limit", "bus_voltage"))
+    jt = par["tuning_inertia"] or par["inertia"]
+    wp = par["speed_bandwidth"] / math.sqrt(3 + math.sqrt(10))
+    kp, ki = 2 * jt * wp / kt, jt * wp * wp / kt
+    w, z = y[ix[0]], y[ix[1]]
+    e = _clip(s[po["in"]], -par["max_speed"], par["max_speed"]) - w
+    iref = kp * e + ki * z
+    isat = _clip(iref, -imax, imax)
+    if ind > 0:
+        i = y[ix[2]]
+        vcmd = kt * w + r * i + ind * par["current_bandwidth"] * (isat - i)
+        vv = _clip(vcmd, -vb, vb)
+        dy[ix[1]] = e + (isat - iref) / kp + (vv - vcmd) / (ind * par["current_bandwidth"] * kp)
+        dy[ix[2]] = (vv - r * i - kt * w) / ind
+    else:
+        i = _clip(isat, (-vb - kt * w) / r, (vb - kt * w) / r)
+        vv = r * i + kt * w
+        dy[ix[1]] = e + (i - iref) / kp
+    dy[ix[0]] = (kt * i - par["viscous_friction"] * w
+                 - par["coulomb_friction"] * math.tanh(w / par["friction_smoothing_speed"])
+                 + torque) / par["inertia"]
+    dy[ix[3]], dy[ix[4]] = vv * i, max(-vv * i, 0.0)
+
+
+def _shaft_pump(par, po, p, v, dy, ix, add):
+    """The pump on a shaft of docs/model.md [P2]-[P4]: fill, slip, case drain, torque."""
+    w, pa, pb, pd = v[po["shaft"]], p[po["a"]], p[po["b"]], p[po["drain"]]
+    dp, k = pa - pb, par["displacement"] / (2 * math.pi)
+    pv = par["fluid.vapour_pressure"]
+    fa, fb = (_s((pn + par["fluid.atmospheric_pressure"] - pv) / (par["fill_pressure"] - pv))
+              for pn in (pa, pb))
+    sg = (1 + math.tanh(w / par["friction_smoothing_speed"])) / 2
+    fill = sg * fb + (1 - sg) * fa
+    qp = fill * par["volumetric_efficiency"] * k * w - par["leakage_coefficient"] * dp
+    ce = par["external_leakage_coefficient"]
+    qea, qeb = ce * (pa - pd), ce * (pb - pd)
+    add("q", po["a"], qp - qea)
+    add("q", po["b"], -qp - qeb)
+    add("q", po["drain"], qea + qeb)
+    th = math.tanh(w / par["friction_smoothing_speed"])
+    tau = k * (dp + (1 / par["hydromechanical_efficiency"] - 1) * abs(dp) * th) \
+        + par["viscous_friction"] * w + par["coulomb_friction"] * th
+    add("f", po["shaft"], -tau)
+    dy[ix[0]], dy[ix[1]], dy[ix[2]], dy[ix[3]] = qp, abs(qp), qp * dp, qea + qeb

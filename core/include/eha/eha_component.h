@@ -43,7 +43,10 @@ extern "C" {
 #define EHA_NDERIVED 8    /* derived constants of one component */
 #define EHA_NAMELEN 48    /* instance / node / key / column names, with the terminating 0 */
 
-typedef enum eha_port_type { EHA_PORT_HYD = 0, EHA_PORT_MECH = 1, EHA_PORT_SIG = 2 } eha_port_type;
+/* a rotational port (a shaft) uses the mechanical node arrays of eha_eval: v
+ * its speed [rad/s], f the net torque on it [N m] (fl the load at rest, init),
+ * x unused; its Jacobian column is its speed's state */
+typedef enum eha_port_type { EHA_PORT_HYD = 0, EHA_PORT_MECH = 1, EHA_PORT_SIG = 2, EHA_PORT_ROT = 3 } eha_port_type;
 
 typedef struct eha_port_desc {
     const char *name;
@@ -121,7 +124,8 @@ typedef struct eha_comp_class {
     int (*flows)(const eha_inst *c, eha_eval *e, const double *y, double *dy);
     int (*rates)(const eha_inst *c, eha_eval *e, const double *y, double *dy);
     /* pass 0: own states from parameters; pass 1 (potentials known): states
-     * that depend on others (pressures from a force balance) */
+     * that depend on others (pressures from a force balance); pass 2: loads
+     * at rest on a shaft (e->fl); pass 3: the drives that hold them */
     int (*init)(const eha_inst *c, eha_eval *e, double *y, int pass);
     int (*check)(const eha_inst *c, const eha_eval *e, const double *y);
     /* outputs from the evaluated circuit (e after the rates phase, dy) */
