@@ -120,9 +120,10 @@ def test_robustness_set_and_monte_carlo_per_circuit(case):
     circuit = load_scenario(case).circuit.name
     keys = set(schema(load_scenario(case).circuit))
     names = [v.name for v in bench.case_variants(case)]
-    valve = circuit == "valve-cylinder"
-    assert ("servo" in names) != valve and ("spool" in names) == valve
-    assert set(names) - {"servo", "spool"} == {"nominal", "mass", "beta", "coulomb",
+    valve, drive = circuit == "valve-cylinder", circuit == "eha-drive"
+    assert ("servo" in names) != (valve or drive) and ("spool" in names) == valve
+    assert ("drive" in names) == drive
+    assert set(names) - {"servo", "spool", "drive"} == {"nominal", "mass", "beta", "coulomb",
                                                "leakage", "position-only", "sample-time"}
     dists = bench.mc_dists(case)
     assert all(d.split("=")[0] in keys for d in dists)

@@ -169,6 +169,9 @@ VARIANTS: list[Variant] = [
     # 2nd order at 188 rad/s (30 Hz), slowed to about half (a 16 Hz proportional valve)
     Variant("spool", "plant.valve.natural_frequency", (100.0,), ("spool 2nd order 100 rad/s",),
             {"plant.valve.damping_ratio": 0.7}),
+    # in the servo's place on eha-drive (a motor and its drive): its speed loop slowed
+    # from 50 Hz to 16 Hz
+    Variant("drive", "plant.motor.speed_bandwidth", (100.0,), ("drive speed loop 100 rad/s",)),
     Variant("leakage", "plant.cylinder.leakage_resistance", (1e13,), ("leakage x10",)),
     Variant("position-only", "sensor.position_noise", (5e-6,),
             ("position only, 5 um noise, 1 um quantum",), {"sensor.position_quantum": 1e-6},
@@ -195,6 +198,9 @@ MC_DISTS = [
 #: stand in for eta_v and the servo lag; an accumulator loses pre-charge in service)
 MC_CIRCUIT_DISTS = {
     "eha-accumulator": ["plant.accumulator.precharge_pressure=uniform(4bar,6bar)"],
+    # the drive's speed loop in the servo lag's place; the pump's slip in eta_v's
+    "eha-drive": ["plant.motor.speed_bandwidth=uniform(150,450)",
+                  "plant.pump.leakage_coefficient=uniform(1e-12,4e-12)"],
     "valve-cylinder": ["plant.valve.rated_flow=uniform(9L/min,11L/min)",
                        "plant.valve.natural_frequency=uniform(150,250)",
                        "plant.supply.pressure=uniform(90bar,110bar)"],
@@ -204,7 +210,8 @@ PAPER_CASES = ["case1-step-100kg", "case1-step-130kg", "case2-multistep", "case3
                "case4-afsmc-vs-asmc"]
 #: a step and a sine tracking case on each other bundled circuit
 CIRCUIT_CASES = ["eha-accumulator-step", "eha-accumulator-sine", "eha-double-rod-step",
-                 "eha-double-rod-sine", "valve-cylinder-step", "valve-cylinder-sine"]
+                 "eha-double-rod-sine", "eha-drive-step", "eha-drive-sine", "valve-cylinder-step",
+                 "valve-cylinder-sine"]
 CASES = PAPER_CASES + CIRCUIT_CASES
 #: start of the steady window of the paper's sine cases [s]: the second half of every sine
 #: case's run

@@ -117,7 +117,7 @@ def actuator(circuit) -> str:
     t = _types(circuit)
     if "valve43" in t:
         return "valve"
-    if "pump" in t:
+    if "pump" in t or "shaft_pump" in t:
         return "pump"
     raise ValueError(f"circuit {circuit.name}: no pump or 4/3 valve drives it; the bench "
                      "knows pump- and valve-controlled actuators")
@@ -201,7 +201,7 @@ def nominal_model(case: str) -> Nominal:
     outs = frozenset(n for n in ("x", "v", "a", "p1", "p2", "omega") if n in named)
     if kind == "pump":
         k_v, g_n, g_f, aa, ab, how = _pump(sc)
-        u_max = sc.values["plant.servo.max_speed"]
+        u_max = sc.values.get("plant.servo.max_speed", sc.values.get("plant.motor.max_speed"))
     else:
         k_v, g_n, aa, ab, how = _valve(sc)
         g_f, u_max = math.nan, 1.0
