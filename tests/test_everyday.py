@@ -157,6 +157,8 @@ def test_every_result_column_has_a_unit():
         plain = ["saturated"] if c.command[0] else ["u", "saturated", "spool"]
         if name == "eha-drive":  # the pump's fill ratio and the drive's limit flags
             plain += ["fill_pump", "motor_i_lim", "motor_v_lim"]
+        if name == "eha-accumulator":  # the accumulator's empty / full flags
+            plain += ["accumulator_empty", "accumulator_full"]
         assert sorted(k for k, (u, _) in t.items() if not u) == sorted(plain), name
         assert all(doc for _, doc in t.values()), name
         for out, unit, _ in c.model.outputs:  # the circuit's own tables are the source

@@ -34,13 +34,17 @@ def _central(buf, y, inp, nom, na, nd):
         assert _core.lib.eha_model_rhs(buf, 0.0, _core.dptr(yy), _core.dptr(inp), _core.dptr(d)) == 0
         return d[:nd]
 
+    # the fourth-order stencil: the smooth steps' cubic ends (a state a few steps from a
+    # band's edge, as the cavity's) defeat the second-order one's truncation
     jc = np.zeros((nd, na))
     for j in range(na):
         h = 1e-7 * (abs(y[j]) + nom[j])
-        yp, ym = y.copy(), y.copy()
-        yp[j] += h
-        ym[j] -= h
-        jc[:, j] = (rhs(yp) - rhs(ym)) / (2 * h)
+        f = []
+        for k in (2, 1, -1, -2):
+            yk = y.copy()
+            yk[j] += k * h
+            f.append(rhs(yk))
+        jc[:, j] = (-f[0] + 8 * f[1] - 8 * f[2] + f[3]) / (12 * h)
     return jc
 
 

@@ -1,14 +1,16 @@
 /* accumulator.c - gas-charged accumulator with no port restriction: the oil
  * pressure p of its node is the gas pressure, p_abs V_g^n = p0_abs V0^n
  * (polytropic, pre-charge p0 at gas volume V0). Its oil volume V0 - V_g gives
- * the node a capacitance dV/dp = V_g / (n p_abs), faded in over a small band
- * above the pre-charge (below it the accumulator is empty); its port's own
- * oil volume keeps the node stiff there (docs/model.md, "accumulator"). */
+ * the node a capacitance; the oil held V_oil = S((p - p0)/band) (V0 - V_g)
+ * fades in over a small band above the pre-charge (below it the accumulator
+ * is empty) and the capacitance is its exact derivative, so the oil is
+ * conserved through the band; its port's own oil volume keeps the node stiff
+ * when empty (docs/model.md, "accumulator" [A1]). */
 #include <math.h>
 
 #include "eha/eha_component.h"
 
-enum { V0, P0, N, PINIT, VPORT, BAND, BETA, P_ATM, NP };
+enum { V0, P0, N, PINIT, VPORT, BAND, RMAX, BETA, P_ATM, NP };
 
 static const eha_param_desc params[NP] = {
     {".volume", "m**3", 1e-4, 1e-7, 1.0, "gas volume at the pre-charge pressure (the accumulator's size)"},
@@ -17,6 +19,7 @@ static const eha_param_desc params[NP] = {
     {".initial_pressure", "Pa", 10e5, -9e4, 1e8, "oil pressure at t0, gauge (the cylinder lines start from it plus what the load needs)"},
     {".port_volume", "m**3", 1e-5, 1e-9, 1.0, "oil volume of its port and line (stiff once the accumulator is empty)"},
     {".transition_pressure", "Pa", 0.2e5, 1.0, 1e7, "band above the pre-charge over which the gas capacitance fades in"},
+    {".max_pressure_ratio", "", 4.0, 1.01, 100.0, "largest gas pressure over pre-charge (absolute) it is rated for: above it the run warns it is full (bladder accumulators: 4)"},
     {"fluid.bulk_modulus", "Pa", 1.5e9, 1e6, 1e11, "liquid bulk modulus beta"},
     {"fluid.atmospheric_pressure", "Pa", 101325.0, 1e3, 1e6, "atmospheric pressure (absolute)"},
 };
@@ -25,8 +28,10 @@ static const eha_var_desc states[] = {{"p", "Pa", 1e5, "oil (and gas) pressure, 
 static const eha_var_desc quads[] = {{"vol_in", "m**3", 1e-6, "int Q dt: oil that entered through the port"}};
 static const eha_var_desc outputs[] = {
     {"p", "Pa", 1e5, "oil pressure, gauge"},
-    {"v_oil", "m**3", 1e-6, "oil volume held by the gas, V0 - V_g (0 below the pre-charge)"},
-    {"vol_in", "m**3", 1e-6, "oil that entered through the port"}};
+    {"v_oil", "m**3", 1e-6, "oil volume held by the gas, S((p - p0)/band) (V0 - V_g) (0 below the pre-charge)"},
+    {"vol_in", "m**3", 1e-6, "oil that entered through the port"},
+    {"empty", "", 1.0, "1 while it holds no oil (pressure at or below the pre-charge), else 0"},
+    {"full", "", 1.0, "1 while its gas is compressed beyond its rated pressure ratio, else 0"}};
 
 static double gas_volume(const eha_inst *c, double p)
 {
@@ -41,12 +46,20 @@ static int setup(eha_inst *c, int *bad)
 }
 
 
-/* the node's capacitance dV/dp [m^3/Pa] at pressure p with chamber volume vol on it */
+/* the oil it holds, S(z) (V0 - V_g(p)), z = (p - p0) / band [m^3] */
+static double oil_held(const eha_inst *c, double p)
+{
+    return eha_smoothstep((p - c->p[P0]) / c->p[BAND]) * (c->p[V0] - gas_volume(c, p));
+}
+
+/* the node's capacitance dV/dp [m^3/Pa] at pressure p with chamber volume vol on it:
+ * the port's and the chambers' compressibility and d(oil held)/dp */
 static double capacitance(const eha_inst *c, double p, double vol)
 {
-    double pa = p + c->p[P_ATM];
-    double fade = eha_smoothstep((p - c->p[P0]) / c->p[BAND]);
-    double cap = c->p[VPORT] / c->p[BETA] + (pa > 0.0 ? fade * gas_volume(c, p) / (c->p[N] * pa) : 0.0);
+    double pa = p + c->p[P_ATM], z = (p - c->p[P0]) / c->p[BAND], vg = gas_volume(c, p);
+    double cap = c->p[VPORT] / c->p[BETA];
+    if (pa > 0.0)
+        cap += eha_smoothstep(z) * vg / (c->p[N] * pa) + eha_smoothstep_d(z) / c->p[BAND] * (c->p[V0] - vg);
     if (vol > 0.0) cap += vol / c->p[BETA]; /* chambers on the same node */
     return cap;
 }
@@ -92,8 +105,10 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
 {
     (void)e; (void)dy;
     out[0] = y[c->s0];
-    out[1] = c->p[V0] - gas_volume(c, y[c->s0]);
+    out[1] = oil_held(c, y[c->s0]);
     out[2] = y[c->q0];
+    out[3] = y[c->s0] <= c->p[P0] ? 1.0 : 0.0;
+    out[4] = y[c->s0] + c->p[P_ATM] > c->p[RMAX] * (c->p[P0] + c->p[P_ATM]) ? 1.0 : 0.0;
 }
 
 const eha_comp_class eha_comp_accumulator = {
@@ -103,7 +118,7 @@ const eha_comp_class eha_comp_accumulator = {
     .ports = ports, .n_ports = 1,
     .states = states, .n_states = 1,
     .quads = quads, .n_quads = 1,
-    .outputs = outputs, .n_outputs = 3,
+    .outputs = outputs, .n_outputs = 5,
     .defines = 1, .is_reference = 1,
     .setup = setup, .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,

@@ -1,15 +1,22 @@
 /* pump.c - fixed-displacement bidirectional pump: Q = eta_v D omega / 2 pi
- * - C_pl (p_a - p_b), from port b into port a (docs/model.md, "pump"). */
+ * - C_pl (p_a - p_b), from port b into port a (docs/model.md, "pump"); with
+ * a fill pressure, the geometric flow times the inlet's fill ratio (the
+ * shaft pump's [P1], blended over 0.5 rad/s). */
 #include <math.h>
 
 #include "eha/eha_component.h"
 
-enum { DISP, ETA, CL, NP };
+enum { DISP, ETA, CL, PFILL, P_VAP, P_ATM, NP };
+
+#define FILL_WS 0.5 /* rad/s: the fill ratio's blend between the ports (shaft_pump's default) */
 
 static const eha_param_desc params[NP] = {
     {".displacement", "m**3/rev", 24e-6, 1e-9, 1e-2, "pump displacement D per revolution"},
     {".volumetric_efficiency", "", 0.95, 0.01, 1.0, "volumetric efficiency eta_v (flow = eta_v D n)"},
     {".leakage_coefficient", "m**3/(s*Pa)", 0.0, 0.0, 1e-6, "pump cross-port laminar leakage: Q_p = eta_v D n - C_pl (p1 - p2)"},
+    {".fill_pressure", "Pa", 0.0, 0.0, 1e7, "inlet pressure (absolute) above which the chambers fill completely; 0 = full flow whatever the inlet (the paper's)"},
+    {"fluid.vapour_pressure", "Pa", 2000.0, 1.0, 9e4, "vapour pressure (absolute); no chamber pressure falls below it"},
+    {"fluid.atmospheric_pressure", "Pa", 101325.0, 1e3, 1e6, "atmospheric pressure (absolute)"},
 };
 static const eha_port_desc ports[] = {
     {"a", EHA_PORT_HYD, "delivery port for positive speed"},
@@ -27,16 +34,29 @@ static const eha_var_desc outputs[] = {
 
 static int setup(eha_inst *c, int *bad)
 {
-    (void)bad;
     c->d[0] = c->p[ETA] * c->p[DISP] / (2.0 * 3.14159265358979323846);
+    c->d[1] = 0.0;
+    if (c->p[PFILL] > 0.0) {
+        if (!(c->p[PFILL] > c->p[P_VAP])) { *bad = PFILL; return EHA_ERR_PARAM; }
+        c->d[1] = 1.0 / (c->p[PFILL] - c->p[P_VAP]);
+    }
     return EHA_OK;
+}
+
+static double fill(const eha_inst *c, const eha_eval *e, double w, double *dpa, double *dpb,
+                   double *dw)
+{
+    return eha_pump_fill(e->p[c->node[0]], e->p[c->node[1]], w, c->p[P_ATM] - c->p[P_VAP], c->d[1],
+                         FILL_WS, dpa, dpb, dw);
 }
 
 static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     int a = c->node[0], b = c->node[1];
     double dp = e->p[a] - e->p[b];
-    double q = c->d[0] * e->s[c->node[2]] - c->p[CL] * dp;
+    double w = e->s[c->node[2]];
+    double q = (c->d[1] > 0.0 ? fill(c, e, w, NULL, NULL, NULL) * c->d[0] * w : c->d[0] * w)
+               - c->p[CL] * dp;
     (void)y;
     e->q[a] += q;
     e->q[b] -= q;
@@ -50,12 +70,14 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
 {
     int a = c->node[0], b = c->node[1], ks = eha_jac_col(J, c->node[2]);
-    (void)e; (void)y;
-    eha_jac_pass(J, b, a, a, -c->p[CL]);
-    eha_jac_pass(J, b, a, b, c->p[CL]);
+    double fl = 1.0, fpa = 0.0, fpb = 0.0, fw = 0.0, w = e->s[c->node[2]];
+    (void)y;
+    if (c->d[1] > 0.0) fl = fill(c, e, w, &fpa, &fpb, &fw);
+    eha_jac_pass(J, b, a, a, -c->p[CL] + fpa * c->d[0] * w);
+    eha_jac_pass(J, b, a, b, c->p[CL] + fpb * c->d[0] * w);
     if (ks >= 0) {
-        J->dq[a][ks] += c->d[0];
-        J->dq[b][ks] -= c->d[0];
+        J->dq[a][ks] += (fl + fw * w) * c->d[0];
+        J->dq[b][ks] -= (fl + fw * w) * c->d[0];
     }
 }
 

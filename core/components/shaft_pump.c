@@ -70,15 +70,8 @@ static double torque(const eha_inst *c, double dp, double w)
 static double fill_ratio(const eha_inst *c, const eha_eval *e, double w, double *dpa, double *dpb,
                          double *dw)
 {
-    double off = c->p[P_ATM] - c->p[P_VAP], th = tanh(w / c->p[WS]), sg = 0.5 * (1.0 + th);
-    double za = (e->p[c->node[0]] + off) * c->d[2], zb = (e->p[c->node[1]] + off) * c->d[2];
-    double fa = eha_smoothstep(za), fb = eha_smoothstep(zb);
-    if (dpa) {
-        *dpa = (1.0 - sg) * eha_smoothstep_d(za) * c->d[2];
-        *dpb = sg * eha_smoothstep_d(zb) * c->d[2];
-        *dw = (fb - fa) * 0.5 * (1.0 - th * th) / c->p[WS];
-    }
-    return sg * fb + (1.0 - sg) * fa;
+    return eha_pump_fill(e->p[c->node[0]], e->p[c->node[1]], w, c->p[P_ATM] - c->p[P_VAP], c->d[2],
+                         c->p[WS], dpa, dpb, dw);
 }
 
 static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)

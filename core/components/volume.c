@@ -138,3 +138,15 @@ const eha_comp_class eha_comp_volume = {
     .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
 };
+
+/* the mixture's bulk modulus without the cavitation fade (cavity_volume.c) */
+double eha_mixture_modulus(double p, double beta, double air, double n, double p_atm, double p_vap)
+{
+    double pa = p + p_atm;
+    if (air > 0.0) {
+        double pc = pa > p_vap ? pa : p_vap;
+        double r = air / (1.0 - air) * pow(p_atm / pc, 1.0 / n);
+        beta = beta * (1.0 + r) / (1.0 + r * beta / (n * pc));
+    }
+    return beta;
+}

@@ -23,6 +23,7 @@ __all__ = ["CircuitRHS"]
 # per component type: (dynamic states, quadratures, states last)
 _LAYOUT = {
     "volume": (["p"], ["vol_ref"], False), "tank": ([], [], False),
+    "cavity_volume": (["p", "cav"], ["vol_ref"], False),
     "accumulator": (["p"], ["vol_in"], False), "supply": ([], ["vol", "energy"], False),
     "pump": ([], ["vol", "vol_abs", "energy"], False),
     "servo": (["omega", "omega_dot"], [], True), "mass": (["x", "v"], [], False),
@@ -33,7 +34,7 @@ _LAYOUT = {
     "motor": (["omega", "z", "i"], ["e_el", "e_regen"], True),
     "shaft_pump": ([], ["vol", "vol_abs", "energy", "vol_drain"], False),
 }
-_PORTS = {"volume": ["n"], "tank": ["n"], "accumulator": ["n"], "supply": ["n"],
+_PORTS = {"volume": ["n"], "cavity_volume": ["n"], "tank": ["n"], "accumulator": ["n"], "supply": ["n"],
           "pump": ["a", "b", "shaft"], "servo": ["in", "out"], "mass": ["rod", "force"],
           "cylinder": ["a", "b", "rod"], "double_rod_cylinder": ["a", "b", "rod"],
           "pocv": ["line", "low", "pilot"], "check_valve": ["in", "out"],
@@ -111,7 +112,7 @@ class CircuitRHS:
 
         # nodes defined by states or parameters
         for cls, name, par, po in self.comps:
-            if cls in ("volume", "accumulator"):
+            if cls in ("volume", "accumulator", "cavity_volume"):
                 p[po["n"]] = y[ix[f"{name}_p"]]
             elif cls == "tank":
                 p[po["n"]] = par["pressure"]
@@ -133,8 +134,11 @@ class CircuitRHS:
                             lambda d, k, val: add({"q": q, "f": force}[d], k, val))
             elif cls == "pump":
                 dp = p[po["a"]] - p[po["b"]]
-                qp = par["volumetric_efficiency"] * par["displacement"] / (2 * math.pi) \
-                    * s[po["shaft"]] - par["leakage_coefficient"] * dp
+                w = s[po["shaft"]]
+                fill = _fill(par, p[po["a"]], p[po["b"]], w, 0.5) if par["fill_pressure"] > 0 \
+                    else 1.0
+                qp = fill * par["volumetric_efficiency"] * par["displacement"] / (2 * math.pi) \
+                    * w - par["leakage_coefficient"] * dp
                 add(q, po["a"], qp)
                 add(q, po["b"], -qp)
                 dy[ix[f"{name}_vol"]], dy[ix[f"{name}_vol_abs"]] = qp, abs(qp)
@@ -235,6 +239,10 @@ class CircuitRHS:
                 below = par["fluid.vapour_pressure"] - (pn + par["fluid.atmospheric_pressure"])
                 dy[ix[f"{name}_p"]] = b / vn * qnet + (below / 1e-4 if below > 0 else 0.0)
                 dy[ix[f"{name}_vol_ref"]] = math.exp(pn / par["fluid.bulk_modulus"]) * q.get(n, 0.0)
+            elif cls == "cavity_volume":
+                _cavity_volume(par, y, dy, p[po["n"]], q.get(po["n"], 0.0) + qd.get(po["n"], 0.0),
+                               par["volume"] + vol.get(po["n"], 0.0), q.get(po["n"], 0.0),
+                               [ix[f"{name}_{k}"] for k in ("p", "cav", "vol_ref")])
             elif cls == "accumulator":
                 n, beta = po["n"], par["fluid.bulk_modulus"]
                 pn, patm = p[n], par["fluid.atmospheric_pressure"]
@@ -242,8 +250,11 @@ class CircuitRHS:
                 vg = par["volume"] * (p0 / pa) ** (1 / par["polytropic_index"]) if pa > p0 \
                     else par["volume"]
                 cap = par["port_volume"] / beta + vol.get(n, 0.0) / beta
-                cap += _s((pn - par["precharge_pressure"]) / par["transition_pressure"]) \
-                    * vg / (par["polytropic_index"] * pa)
+                z, band = (pn - par["precharge_pressure"]) / par["transition_pressure"], \
+                    par["transition_pressure"]
+                # d/dp of the oil held, S(z) (V0 - V_g): the smooth step's own slope included
+                ds = 30 * z * z * (1 - z) ** 2 if 0 < z < 1 else 0.0
+                cap += _s(z) * vg / (par["polytropic_index"] * pa) + ds / band * (par["volume"] - vg)
                 dy[ix[f"{name}_p"]] = (q.get(n, 0.0) + qd.get(n, 0.0)) / cap
                 dy[ix[f"{name}_vol_in"]] = q.get(n, 0.0)
             elif cls == "supply":
@@ -294,11 +305,7 @@ def _shaft_pump(par, po, p, v, dy, ix, add):
     """The pump on a shaft of docs/model.md [P2]-[P4]: fill, slip, case drain, torque."""
     w, pa, pb, pd = v[po["shaft"]], p[po["a"]], p[po["b"]], p[po["drain"]]
     dp, k = pa - pb, par["displacement"] / (2 * math.pi)
-    pv = par["fluid.vapour_pressure"]
-    fa, fb = (_s((pn + par["fluid.atmospheric_pressure"] - pv) / (par["fill_pressure"] - pv))
-              for pn in (pa, pb))
-    sg = (1 + math.tanh(w / par["friction_smoothing_speed"])) / 2
-    fill = sg * fb + (1 - sg) * fa
+    fill = _fill(par, pa, pb, w, par["friction_smoothing_speed"])
     qp = fill * par["volumetric_efficiency"] * k * w - par["leakage_coefficient"] * dp
     ce = par["external_leakage_coefficient"]
     qea, qeb = ce * (pa - pd), ce * (pb - pd)
@@ -310,3 +317,35 @@ def _shaft_pump(par, po, p, v, dy, ix, add):
         + par["viscous_friction"] * w + par["coulomb_friction"] * th
     add("f", po["shaft"], -tau)
     dy[ix[0]], dy[ix[1]], dy[ix[2]], dy[ix[3]] = qp, abs(qp), qp * dp, qea + qeb
+
+
+def _fill(par, pa, pb, w, ws):
+    """A pump's fill ratio [P1]: the suction port's smooth step, blended over ``ws``."""
+    pv = par["fluid.vapour_pressure"]
+    fa, fb = (_s((pn + par["fluid.atmospheric_pressure"] - pv) / (par["fill_pressure"] - pv))
+              for pn in (pa, pb))
+    sg = (1 + math.tanh(w / ws)) / 2
+    return sg * fb + (1 - sg) * fa
+
+
+def _cavity_volume(par, y, dy, pn, qnet, vtot, qports, ix):
+    """The cavity volume of docs/model.md [K1]: the oil balance split between the
+    liquid's compression and the vapour cavity."""
+    vc = y[ix[1]]
+    z = (pn + par["fluid.atmospheric_pressure"] - par["fluid.vapour_pressure"]) \
+        / par["fluid.cavitation_transition"]
+    sg = _s(0.5 - qnet / 1e-6)
+    g = sg + (1 - sg) * _s(vc / par["fluid.cavity_band"])
+    mu = _s(1 - z) * g  # 1 - lambda; S(z) + S(1 - z) = 1
+    lam = 1 - mu
+    bm = par["fluid.bulk_modulus"]
+    if par["fluid.air_fraction"] > 0:  # the mixture's modulus of _bulk, without the fade
+        pc = max(pn + par["fluid.atmospheric_pressure"], par["fluid.vapour_pressure"])
+        n, a = par["fluid.polytropic_index"], par["fluid.air_fraction"]
+        r = a / (1 - a) * (par["fluid.atmospheric_pressure"] / pc) ** (1 / n)
+        bm = bm * (1 + r) / (1 + r * bm / (n * pc))
+    vl = vtot - vc
+    below = par["fluid.vapour_pressure"] - (pn + par["fluid.atmospheric_pressure"])
+    dy[ix[0]] = lam * bm / vl * qnet + (below / 1e-4 if below > 0 else 0.0)
+    dy[ix[1]] = -mu * qnet
+    dy[ix[2]] = math.exp(pn / par["fluid.bulk_modulus"]) * qports

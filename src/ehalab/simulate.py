@@ -699,6 +699,13 @@ def plant_command(u: float, u_max: float, internals: dict | None) -> tuple[float
     return applied, out
 
 
+def _warn_run(res: Result) -> None:
+    from .summary import run_warnings  # cavitation, an accumulator empty or full
+
+    for msg in run_warnings(res):
+        warnings.warn(msg, RuntimeWarning, stacklevel=3)
+
+
 def _warn_stiff(sc: Scenario, stats: dict[str, int]) -> None:
     if sc["sim.solver"] == "dopri5" and stats["stiff_hits"] > 0.2 * max(stats["steps"], 1):
         warnings.warn(
@@ -772,6 +779,7 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
         res = Result(_columns(out, done, pl.columns), sc, controller, pl.stats())
         if rc:
             pl._raise(rc, res)
+        _warn_run(res)
         _warn_stiff(sc, res.stats)
         return res
     if isinstance(controller, str):
@@ -797,6 +805,7 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
     except KeyboardInterrupt:
         interrupted(Result(_columns(out, done, pl.columns), sc, label, pl.stats()))
     res = Result(_columns(out, n, pl.columns), sc, label, pl.stats())
+    _warn_run(res)
     _warn_stiff(sc, res.stats)
     return res
 

@@ -15,7 +15,9 @@
 - anything else: IAE, RMSE and max ``|e|`` over the run.
 
 Every kind adds the control effort (total variation of u) and the pump's
-hydraulic energy where the run has it.
+hydraulic energy where the run has it, and a run that cavitates its cavities
+(:func:`run_warnings` gives the same as warnings: which line, for how long, the
+largest cavity; an accumulator that ran empty or full).
 """
 
 from __future__ import annotations
@@ -27,7 +29,10 @@ import numpy as np
 
 from . import metrics
 
-__all__ = ["Summary", "summarize", "steady_window_start"]
+__all__ = ["Summary", "summarize", "steady_window_start", "run_warnings"]
+
+#: a vapour cavity smaller than this [m^3] (1 mm^3, the cavity band) is not reported
+CAVITY_FLOOR = 1e-9
 
 RPM = 60 / (2 * math.pi)
 
@@ -197,4 +202,56 @@ def summarize(res) -> Summary:
     if all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump")):
         s.add("hydraulic_energy", metrics.hydraulic_energy(d["t"], d["q_pump"], d["p1"], d["p2"]),
               "J", "pump energy")
+    for col, largest, _t_max, dur in _cavities(d):
+        s.add(f"cavity_max_{col}", largest, "m**3", f"cavitation ({col}): largest cavity", 1e6,
+              "cm^3")
+        s.add(f"cavity_time_{col}", dur, "s", f"cavitation ({col}) time")
     return s
+
+
+def _cavities(d) -> list[tuple[str, float, float, float]]:
+    """(column, largest cavity [m^3], its time [s], time with a cavity [s]) of every
+    cavity column (a name with ``cav``) that held one."""
+    t = np.asarray(d["t"], float)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    out = []
+    for col in d:
+        if "cav" not in col:
+            continue
+        c = np.asarray(d[col], float)
+        held = c > CAVITY_FLOOR
+        if held.any():
+            k = int(np.argmax(c))
+            out.append((col, float(c[k]), float(t[k]), float(held.sum()) * dt))
+    return out
+
+
+def run_warnings(res) -> list[str]:
+    """What a run should warn about beyond its numbers: cavitation (which line, for
+    how long, the largest cavity) and an accumulator that ran empty or full.
+
+    Parameters
+    ----------
+    res : Result
+        A run of :func:`ehalab.simulate`.
+
+    Returns
+    -------
+    list of str
+        One message per finding (empty for a run with none).
+    """
+    d, msgs = res.data, []
+    t = np.asarray(d["t"], float)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    for col, largest, t_max, dur in _cavities(d):
+        msgs.append(f"cavitation: {col} held a vapour cavity for {dur:.3g} s, the largest "
+                    f"{largest * 1e6:.3g} cm^3 at t = {t_max:.3g} s (the line reached the vapour "
+                    "pressure: its oil is conserved, the pump delivers only what its inlet fills)")
+    for col in d:
+        for end, what in (("_empty", "ran empty (its pressure at or below the pre-charge)"),
+                          ("_full", "ran full (its gas beyond its rated pressure ratio)")):
+            if col.endswith(end) and np.any(np.asarray(d[col]) > 0.5):
+                on = np.asarray(d[col]) > 0.5
+                msgs.append(f"{col[: -len(end)]} {what} for {on.sum() * dt:.3g} s from "
+                            f"t = {t[np.argmax(on)]:.3g} s")
+    return msgs

@@ -23,6 +23,7 @@
 #ifndef EHA_COMPONENT_H
 #define EHA_COMPONENT_H
 
+#include <math.h>
 #include <stddef.h>
 
 #include "eha_ctrl.h" /* eha_param_desc */
@@ -219,6 +220,23 @@ static inline double eha_smoothstep_d(double z)
 {
     if (z <= 0.0 || z >= 1.0) return 0.0;
     return 30.0 * z * z * (z - 1.0) * (z - 1.0);
+}
+
+/* a pump's fill ratio (docs/model.md [P1]): the suction port's (b for w > 0, a
+ * for w < 0) S((p + off) k), off = p_atm - p_vap, k = 1 / (p_fill - p_vap),
+ * blended by (1 + tanh(w / ws)) / 2; its derivatives by p_a, p_b and w when
+ * dpa is not NULL */
+static inline double eha_pump_fill(double pa, double pb, double w, double off, double k, double ws,
+                                   double *dpa, double *dpb, double *dw)
+{
+    double th = tanh(w / ws), sg = 0.5 * (1.0 + th), za = (pa + off) * k, zb = (pb + off) * k;
+    double fa = eha_smoothstep(za), fb = eha_smoothstep(zb);
+    if (dpa) {
+        *dpa = (1.0 - sg) * eha_smoothstep_d(za) * k;
+        *dpb = sg * eha_smoothstep_d(zb) * k;
+        *dw = (fb - fa) * 0.5 * (1.0 - th * th) / ws;
+    }
+    return sg * fb + (1.0 - sg) * fa;
 }
 
 /* Jacobian of a two-port element whose flow from port 0 to port 1 depends on
