@@ -348,6 +348,13 @@ def test_component_transcription_matches_the_c_components(scenario):
           "plant.cylinder.static_friction": "80 N"}
     if "paper" in scenario:
         ov.update({"plant.pocv.pilot_ratio": 3.0, "plant.servo.natural_frequency": "200 rad/s"})
+    if scenario == "eha-accumulator-openloop":  # the valve laws and references of [M5c]
+        ov.update({"plant.pocv.flow_law": 1, "plant.pocv.pilot_clip": 1,
+                   "plant.relief.flow_law": 1, "plant.relief.reference": 1})
+    if scenario == "eha-double-rod-openloop":
+        ov.update({"plant.check.flow_law": 1})
+    if "valve-cylinder" in scenario:
+        ov.update({"plant.valve.lap": 0.05})
     if "drive" in scenario:  # the limits, the case drain and the fill band all reached
         ov.update({"plant.pump.external_leakage_coefficient": 1e-12,
                    "plant.pump.fill_pressure": "1.2 bar", "plant.motor.current_limit": "12 A",

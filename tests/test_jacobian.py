@@ -81,6 +81,10 @@ RUNS = [
                                         "plant.pump.external_leakage_coefficient=1e-12",
                                         "plant.pump.fill_pressure=1.2bar"]),
     ("eha-drive-sine", "afsmc", ["plant.motor.inductance=10mH", "plant.motor.bus_voltage=120"]),
+    ("eha-accumulator-sine", "pid", ["plant.pocv.flow_law=1", "plant.pocv.pilot_clip=1",
+                                     "plant.relief.flow_law=1", "plant.relief.reference=1"]),
+    ("valve-cylinder-step", "afsmc", ["plant.valve.lap=0.05", "plant.valve.damping_ratio=0.3"]),
+    ("eha-double-rod-sine", "pid", ["plant.check.flow_law=1", "plant.relief.flow_law=1"]),
 ]
 
 

@@ -4,10 +4,15 @@
  * opens on (p_low - p_line) + phi (p_pilot - p_low) > p_crack (the pilot
  * piston drains to p_low); phi = 0 keeps the fixed-pilot model (opens when
  * p_pilot - p_low exceeds pilot_pressure, whatever the line holds).
+ * With pilot_clip the pilot term is phi max(p_pilot - p_low, 0), smoothed
+ * over 10 mbar: a pilot below the low side pulls the pilot piston away from
+ * the poppet, it cannot hold the poppet shut. Flow laws as the check valve's.
  * docs/model.md, "pilot-operated check valve". */
 #include "eha/eha_component.h"
 
-enum { CRACK, PILOT, TR, G, GLEAK, PHI, NP };
+enum { CRACK, PILOT, TR, G, GLEAK, PHI, LAW, DPR, DPT, CLIP, NP };
+
+#define CLIP_BAND 1e3 /* Pa: the smooth clip's band */
 
 static const eha_param_desc params[NP] = {
     {".cracking_pressure", "Pa", 0.2e5, 0.0, 1e7, "POCV check-direction cracking pressure (tank -> line)"},
@@ -16,6 +21,8 @@ static const eha_param_desc params[NP] = {
     {".conductance", "m**3/(s*Pa)", 2.7e-9, 1e-15, 1e-5, "fully open POCV conductance (24 L/min at 1.5 bar)"},
     {".leak_conductance", "m**3/(s*Pa)", 1e-15, 0.0, 1e-7, "closed POCV leakage conductance (regularisation)"},
     {".pilot_ratio", "", 3.0, 0.0, 100.0, "pilot area ratio phi: opens on (p_low - p_line) + phi (p_pilot - p_low) > cracking pressure; 0 = the fixed pilot pressure of the paper's model"},
+    EHA_VALVE_LAW_PARAMS,
+    {".pilot_clip", "", 0.0, 0.0, 1.0, "1: the pilot term phi (p_pilot - p_low) clipped at 0 (a pilot below the low side cannot hold the poppet shut); 0: not clipped (the paper circuit's)"},
 };
 static const eha_port_desc ports[] = {
     {"line", EHA_PORT_HYD, "the line it feeds or drains"},
@@ -26,6 +33,24 @@ static const eha_var_desc outputs[] = {
     {"q", "m**3/s", 1e-5, "flow low side -> line"},
     {"vol", "m**3", 1e-6, "volume low side -> line"}};
 
+/* max(x, 0), C2-smooth over CLIP_BAND about 0: b P(x/b + 1/2), P(z) = int_0^z S,
+ * and its derivative S(x/b + 1/2) */
+static double clip(double x, double *d)
+{
+    double z = x / CLIP_BAND + 0.5;
+    if (d) *d = eha_smoothstep(z);
+    if (z <= 0.0) return 0.0;
+    if (z >= 1.0) return x;
+    return CLIP_BAND * z * z * z * z * (z * (z - 3.0) + 2.5);
+}
+
+static int setup(eha_inst *c, int *bad)
+{
+    if (c->p[LAW] != 0.0 && c->p[LAW] != 1.0) { *bad = LAW; return EHA_ERR_PARAM; }
+    if (c->p[CLIP] != 0.0 && c->p[CLIP] != 1.0) { *bad = CLIP; return EHA_ERR_PARAM; }
+    return EHA_OK;
+}
+
 static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     const double *q = c->p;
@@ -33,13 +58,15 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     double pl = e->p[n], plo = e->p[lo], pp = e->p[c->node[2]], lam, flow;
     (void)y;
     if (q[PHI] > 0.0) {
-        lam = eha_smoothstep(((plo - pl) + q[PHI] * (pp - plo) - q[CRACK]) / q[TR]);
+        double pil = q[CLIP] > 0.5 ? clip(pp - plo, NULL) : pp - plo;
+        lam = eha_smoothstep(((plo - pl) + q[PHI] * pil - q[CRACK]) / q[TR]);
     } else {
         double lc = eha_smoothstep((plo - pl - q[CRACK]) / q[TR]);
         double lp = eha_smoothstep((pp - plo - q[PILOT]) / q[TR]);
         lam = 1.0 - (1.0 - lc) * (1.0 - lp);
     }
-    flow = eha_valve_flow(q[G], q[GLEAK], lam, plo - pl); /* low side -> line */
+    flow = q[LAW] < 0.5 ? eha_valve_flow(q[G], q[GLEAK], lam, plo - pl) /* low side -> line */
+                        : eha_valve_law(q + LAW, q[G], q[GLEAK], lam, plo - pl, NULL, NULL);
     e->q[n] += flow;
     e->q[lo] -= flow;
     dy[c->q0] = flow;
@@ -56,11 +83,12 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     double lam, dl, dlo, dpi, g;
     (void)y;
     if (q[PHI] > 0.0) {
-        double z = ((plo - pl) + q[PHI] * (pp - plo) - q[CRACK]) / q[TR], s = eha_smoothstep_d(z) / q[TR];
+        double dc = 1.0, pil = q[CLIP] > 0.5 ? clip(pp - plo, &dc) : pp - plo;
+        double z = ((plo - pl) + q[PHI] * pil - q[CRACK]) / q[TR], s = eha_smoothstep_d(z) / q[TR];
         lam = eha_smoothstep(z);
         dl = -s;
-        dlo = s * (1.0 - q[PHI]);
-        dpi = s * q[PHI];
+        dlo = s * (1.0 - q[PHI] * dc);
+        dpi = s * q[PHI] * dc;
     } else {
         double zc = (plo - pl - q[CRACK]) / q[TR], zp = (pp - plo - q[PILOT]) / q[TR];
         double lc = eha_smoothstep(zc), lp = eha_smoothstep(zp);
@@ -70,11 +98,19 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
         dlo = sc - sp;
         dpi = sp;
     }
-    g = q[GLEAK] + gd * lam;
-    /* the flow passes from the low side into the line */
-    eha_jac_pass(J, lo, n, n, gd * dl * d - g);
-    eha_jac_pass(J, lo, n, lo, gd * dlo * d + g);
-    eha_jac_pass(J, lo, n, pi, gd * dpi * d);
+    if (q[LAW] < 0.5) {
+        g = q[GLEAK] + gd * lam;
+        /* the flow passes from the low side into the line */
+        eha_jac_pass(J, lo, n, n, gd * dl * d - g);
+        eha_jac_pass(J, lo, n, lo, gd * dlo * d + g);
+        eha_jac_pass(J, lo, n, pi, gd * dpi * d);
+    } else {
+        double fd, fl;
+        eha_valve_law(q + LAW, q[G], q[GLEAK], lam, d, &fd, &fl);
+        eha_jac_pass(J, lo, n, n, fl * dl - fd);
+        eha_jac_pass(J, lo, n, lo, fl * dlo + fd);
+        eha_jac_pass(J, lo, n, pi, fl * dpi);
+    }
 }
 
 const eha_comp_class eha_comp_pocv = {
@@ -84,5 +120,5 @@ const eha_comp_class eha_comp_pocv = {
     .ports = ports, .n_ports = 3,
     .quads = quads, .n_quads = 1,
     .outputs = outputs, .n_outputs = 2,
-    .flows = flows, .output = eha_flow_output, .jacobian = jacobian,
+    .setup = setup, .flows = flows, .output = eha_flow_output, .jacobian = jacobian,
 };

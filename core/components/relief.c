@@ -5,13 +5,15 @@
  * passes, in either direction. */
 #include "eha/eha_component.h"
 
-enum { SET, TR, G, GLEAK, NP }; /* the check valve's order */
+enum { SET, TR, G, GLEAK, LAW, DPR, DPT, REF, NP }; /* the check valve's order, then its own */
 
 static const eha_param_desc params[NP] = {
     {".pressure", "Pa", 50e5, 1e4, 1e9, "relief valve setting (cracking pressure), gauge"},
     {".transition_pressure", "Pa", 2e5, 1.0, 1e8, "pressure rise above the setting at which the relief valve is fully open"},
     {".conductance", "m**3/(s*Pa)", 2.7e-9, 1e-15, 1e-5, "fully open relief conductance"},
     {".leak_conductance", "m**3/(s*Pa)", 1e-15, 0.0, 1e-7, "closed relief leakage conductance (regularisation)"},
+    EHA_VALVE_LAW_PARAMS,
+    {".reference", "", 0.0, 0.0, 1.0, "0: spring chamber drained to the outlet (opens on p_in - p_out > setting: a pressure at the outlet adds to the setting); 1: vented to atmosphere (opens on p_in > setting, gauge)"},
 };
 /* ports, outputs and the flow law are the check valve's (check_valve.c): a relief
  * valve is a check valve that cracks at its setting */
@@ -19,6 +21,28 @@ extern const eha_port_desc eha_check_valve_ports[];
 extern const eha_var_desc eha_check_valve_quads[], eha_check_valve_outputs[];
 int eha_check_valve_flows(const eha_inst *c, eha_eval *e, const double *y, double *dy);
 void eha_check_valve_jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J);
+int eha_check_flow(const eha_inst *c, eha_eval *e, double *dy, double dpo);
+void eha_check_jacobian(const eha_inst *c, const eha_eval *e, eha_jac *J, double dpo, double din,
+                        double dout);
+
+static int setup(eha_inst *c, int *bad)
+{
+    if (c->p[LAW] != 0.0 && c->p[LAW] != 1.0) { *bad = LAW; return EHA_ERR_PARAM; }
+    if (c->p[REF] != 0.0 && c->p[REF] != 1.0) { *bad = REF; return EHA_ERR_PARAM; }
+    return EHA_OK;
+}
+
+static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
+{
+    if (c->p[REF] < 0.5) return eha_check_valve_flows(c, e, y, dy);
+    return eha_check_flow(c, e, dy, e->p[c->node[0]]);
+}
+
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    if (c->p[REF] < 0.5) eha_check_valve_jacobian(c, e, y, J);
+    else eha_check_jacobian(c, e, J, e->p[c->node[0]], 1.0, 0.0);
+}
 
 const eha_comp_class eha_comp_relief = {
     .name = "relief",
@@ -27,5 +51,5 @@ const eha_comp_class eha_comp_relief = {
     .ports = eha_check_valve_ports, .n_ports = 2,
     .quads = eha_check_valve_quads, .n_quads = 1,
     .outputs = eha_check_valve_outputs, .n_outputs = 2,
-    .flows = eha_check_valve_flows, .output = eha_flow_output, .jacobian = eha_check_valve_jacobian,
+    .setup = setup, .flows = flows, .output = eha_flow_output, .jacobian = jacobian,
 };

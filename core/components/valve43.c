@@ -4,7 +4,10 @@
  *   Q = Q_r o(s) dp / (dp^2 + dp_t^2)^(1/4) / sqrt(dp_r)   (-> Q_r o sqrt(dp / dp_r))
  * with the opening o(s) = (s + sqrt(s^2 + e^2)) / 2 of the spool s in [-1, 1]
  * (s > 0: P -> A and B -> T; s < 0: P -> B and A -> T; e a small lap leakage
- * that keeps the valve smooth at centre). The spool follows the command
+ * that keeps the valve smooth at centre). With a lap l (overlap > 0, underlap
+ * < 0) a land opens at |s| = l: o = o(s - l) / (1 - l), full at |s| = 1. The
+ * metering saturates at the stroke limit (the spool's stop; default 1, full
+ * opening), smoothly over 0.02. The spool follows the command
  * through a second-order lag (natural frequency, damping ratio).
  * docs/model.md, "4/3 proportional valve". */
 #include <math.h>
@@ -14,7 +17,9 @@
 double eha_orifice_flow(double k, double dp, double tr);
 double eha_orifice_flow_d(double k, double dp, double tr);
 
-enum { QR, DPR, WN, ZETA, TR, LEAK, NP };
+enum { QR, DPR, WN, ZETA, TR, LEAK, LAP, STROKE, NP };
+
+#define SAT_BAND 0.02 /* normalised spool travel over which the stroke limit sets in */
 
 static const eha_param_desc params[NP] = {
     {".rated_flow", "m**3/s", 1.6667e-4, 1e-9, 1.0, "rated flow per land at full opening (10 L/min)"},
@@ -23,6 +28,8 @@ static const eha_param_desc params[NP] = {
     {".damping_ratio", "", 0.7, 0.05, 10.0, "spool damping ratio"},
     {".transition_pressure", "Pa", 1e4, 1.0, 1e7, "pressure drop below which a land's flow is regularised"},
     {".lap_leakage", "", 1e-4, 1e-9, 0.1, "opening e of the centred spool (critically centred: small; regularises the centre)"},
+    {".lap", "", 0.0, -0.5, 0.5, "lap l, normalised spool travel: overlap > 0 (a dead band |s| < l), underlap < 0 (open at centre); 0 critically centred"},
+    {".stroke_limit", "", 1.0, 1.0, 10.0, "spool travel (normalised) beyond which the metering no longer opens (the spool's stop; 1: at full opening)"},
 };
 static const eha_port_desc ports[] = {
     {"p", EHA_PORT_HYD, "supply port P"},
@@ -49,12 +56,29 @@ static int setup(eha_inst *c, int *bad)
 
 static double opening(double s, double e) { return 0.5 * (s + sqrt(s * s + e * e)); }
 
+/* int_0^z of the smooth step: 0 (z <= 0), z^4 (z^2 - 3 z + 5/2), z - 1/2 (z >= 1) */
+static double ramp(double z)
+{
+    if (z <= 0.0) return 0.0;
+    if (z >= 1.0) return z - 0.5;
+    return z * z * z * z * (z * (z - 3.0) + 2.5);
+}
+
+/* the spool travel that meters, saturated at +-L (C2, over SAT_BAND), and its slope */
+static double metering(double s, double lim, double *d)
+{
+    double zp = (s - lim) / SAT_BAND + 0.5, zn = (-s - lim) / SAT_BAND + 0.5;
+    if (d) *d = 1.0 - eha_smoothstep(zp) - eha_smoothstep(zn);
+    return s - SAT_BAND * ramp(zp) + SAT_BAND * ramp(zn);
+}
+
 static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     const double *q = c->p;
     int np = c->node[0], nt = c->node[1], na = c->node[2], nb = c->node[3];
     double s = y[c->s0], sd = y[c->s0 + 1], k = c->d[0], tr = q[TR];
-    double u = e->s[c->node[4]], op = opening(s, q[LEAK]), on = opening(-s, q[LEAK]);
+    double sm = metering(s, q[STROKE], NULL), sc = 1.0 / (1.0 - q[LAP]);
+    double u = e->s[c->node[4]], op = opening(sm - q[LAP], q[LEAK]) * sc, on = opening(-sm - q[LAP], q[LEAK]) * sc;
     double pp = e->p[np], pt = e->p[nt], pa = e->p[na], pb = e->p[nb];
     double q_pa = eha_orifice_flow(k * op, pp - pa, tr), q_bt = eha_orifice_flow(k * op, pb - pt, tr);
     double q_pb = eha_orifice_flow(k * on, pp - pb, tr), q_at = eha_orifice_flow(k * on, pa - pt, tr);
@@ -97,8 +121,9 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     int np = c->node[0], nt = c->node[1], na = c->node[2], nb = c->node[3], r = c->s0;
     int ks = r < J->nd ? r : -1;
     double s = y[r], k = c->d[0], tr = q[TR];
-    double op = opening(s, q[LEAK]), on = opening(-s, q[LEAK]);
-    double dop = opening_d(s, q[LEAK]), don = -opening_d(-s, q[LEAK]);
+    double dsm, sm = metering(s, q[STROKE], &dsm), sc = 1.0 / (1.0 - q[LAP]);
+    double op = opening(sm - q[LAP], q[LEAK]) * sc, on = opening(-sm - q[LAP], q[LEAK]) * sc;
+    double dop = opening_d(sm - q[LAP], q[LEAK]) * sc * dsm, don = -opening_d(-sm - q[LAP], q[LEAK]) * sc * dsm;
     double pp = e->p[np], pt = e->p[nt], pa = e->p[na], pb = e->p[nb];
     land(J, np, na, k * op, k * dop, pp - pa, tr, ks);
     land(J, nb, nt, k * op, k * dop, pb - pt, tr, ks);
@@ -127,7 +152,7 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 
 const eha_comp_class eha_comp_valve43 = {
     .name = "valve43",
-    .doc = "4/3 proportional valve (critically centred, datasheet parameters, 2nd-order spool)",
+    .doc = "4/3 proportional valve (datasheet parameters, lap, stroke limit, 2nd-order spool)",
     .params = params, .n_params = NP,
     .ports = ports, .n_ports = 5,
     .states = states, .n_states = 2,

@@ -184,22 +184,22 @@ class CircuitRHS:
                 pl, plo, pp = p[po["line"]], p[po["low"]], p[po["pilot"]]
                 tr, phi = par["transition_pressure"], par["pilot_ratio"]
                 if phi > 0:
-                    lam = _s(((plo - pl) + phi * (pp - plo) - par["cracking_pressure"]) / tr)
+                    pil = _pilot_clip(pp - plo) if par["pilot_clip"] else pp - plo
+                    lam = _s(((plo - pl) + phi * pil - par["cracking_pressure"]) / tr)
                 else:
                     lc = _s((plo - pl - par["cracking_pressure"]) / tr)
                     lp = _s((pp - plo - par["pilot_pressure"]) / tr)
                     lam = 1 - (1 - lc) * (1 - lp)
-                g = par["leak_conductance"] + (par["conductance"] - par["leak_conductance"]) * lam
-                fl = g * (plo - pl)
+                fl = _law(par, lam, plo - pl)
                 add(q, po["line"], fl)
                 add(q, po["low"], -fl)
                 dy[ix[f"{name}_vol"]] = fl
             elif cls in ("relief", "check_valve"):
                 dp = p[po["in"]] - p[po["out"]]
                 opening = par["pressure"] if cls == "relief" else par["cracking_pressure"]
-                lam = _s((dp - opening) / par["transition_pressure"])
-                fl = (par["leak_conductance"] + (par["conductance"] - par["leak_conductance"])
-                      * lam) * dp
+                dpo = p[po["in"]] if cls == "relief" and par["reference"] else dp
+                lam = _s((dpo - opening) / par["transition_pressure"])
+                fl = _law(par, lam, dp)
                 add(q, po["in"], -fl)
                 add(q, po["out"], fl)
                 dy[ix[f"{name}_vol"]] = fl
@@ -213,8 +213,11 @@ class CircuitRHS:
             elif cls == "valve43":
                 sp, sd = y[ix[f"{name}_spool"]], y[ix[f"{name}_spool_rate"]]
                 k = par["rated_flow"] / math.sqrt(par["rated_pressure_drop"])
-                e, tr = par["lap_leakage"], par["transition_pressure"]
-                op, on = (sp + math.hypot(sp, e)) / 2, (-sp + math.hypot(sp, e)) / 2
+                e, tr, lap = par["lap_leakage"], par["transition_pressure"], par["lap"]
+                lim, b = par["stroke_limit"], 0.02
+                sm = sp - b * _ramp((sp - lim) / b + 0.5) + b * _ramp((-sp - lim) / b + 0.5)
+                op = (sm - lap + math.hypot(sm - lap, e)) / 2 / (1 - lap)
+                on = (-sm - lap + math.hypot(-sm - lap, e)) / 2 / (1 - lap)
 
                 pp, pt, pa, pb = (p[po[n]] for n in ("p", "t", "a", "b"))
                 qpa, qbt = _land(k * op, pp - pa, tr), _land(k * op, pb - pt, tr)
@@ -349,3 +352,22 @@ def _cavity_volume(par, y, dy, pn, qnet, vtot, qports, ix):
     dy[ix[0]] = lam * bm / vl * qnet + (below / 1e-4 if below > 0 else 0.0)
     dy[ix[1]] = -mu * qnet
     dy[ix[2]] = math.exp(pn / par["fluid.bulk_modulus"]) * qports
+
+
+def _ramp(z: float) -> float:
+    """The integral of the smooth step: 0, ``z^4 (z^2 - 3 z + 5/2)``, ``z - 1/2``."""
+    return 0.0 if z <= 0 else z - 0.5 if z >= 1 else z ** 4 * (z * z - 3 * z + 2.5)
+
+
+def _pilot_clip(x: float) -> float:
+    """max(x, 0) smoothed over 10 mbar (the POCV's pilot clip, [M5a'])."""
+    return 1e3 * _ramp(x / 1e3 + 0.5)
+
+
+def _law(par, lam, dp):
+    """The flow law of a check valve, relief or POCV [M5c]: laminar or turbulent."""
+    g, gl = par["conductance"], par["leak_conductance"]
+    if not par["flow_law"]:
+        return (gl + (g - gl) * lam) * dp
+    f = math.sqrt(par["rated_pressure_drop"]) * dp / (dp * dp + par["laminar_transition"] ** 2) ** 0.25
+    return gl * dp + (g - gl) * lam * f

@@ -184,6 +184,15 @@ static inline void eha_pass_flow(const eha_inst *c, eha_eval *e, double flow, do
     dy[c->q0] = flow;
 }
 
+/* the flow-law parameters of the check valve, relief and POCV (in this order,
+ * after their others: eha_valve_law in check_valve.c) */
+#define EHA_VALVE_LAW_PARAMS \
+    {".flow_law", "", 0.0, 0.0, 1.0, "0: laminar, flow = G dp (the paper's); 1: turbulent, the same flow at the rated pressure drop and sqrt(dp) above the laminar transition"}, \
+    {".rated_pressure_drop", "Pa", 1.5e5, 1.0, 1e9, "pressure drop at which the turbulent law passes the laminar conductance's flow G dp_r (24 L/min at 1.5 bar)"}, \
+    {".laminar_transition", "Pa", 5e3, 1.0, 1e8, "pressure drop below which the turbulent law turns laminar (regularisation)"}
+double eha_valve_law(const double *law, double g, double gl, double lam, double dp, double *ddp,
+                     double *dlam);
+
 /* laminar valve flow G(lambda) dp with G = G_leak + (G_max - G_leak) lambda (docs/model.md [M5]) */
 static inline double eha_valve_flow(double g_max, double g_leak, double lambda, double dp)
 {
