@@ -6,8 +6,6 @@
 
 #include "eha/eha_component.h"
 
-double eha_orifice_flow(double k, double dp, double tr);
-double eha_orifice_flow_d(double k, double dp, double tr);
 
 enum { CRACK, TR, G, GLEAK, LAW, DPR, DPT, NP };
 
@@ -26,23 +24,6 @@ const eha_var_desc eha_check_valve_outputs[] = {
     {"q", "m**3/s", 1e-5, "flow in -> out"},
     {"vol", "m**3", 1e-6, "volume in -> out"}};
 
-/* the flow law of the check valve, the relief and the POCV (docs/model.md [M5c]):
- * laminar G(lambda) dp (law 0, today's, the same floating-point operations), or
- * G_leak dp + (G - G_leak) lambda sqrt(dp_r) dp / (dp^2 + dp_t^2)^(1/4) (law 1),
- * and its derivatives by dp (*ddp) and by lambda (*dlam) */
-double eha_valve_law(const double *law, double g, double gl, double lam, double dp, double *ddp,
-                     double *dlam)
-{
-    if (law[0] < 0.5) {
-        if (ddp) { *ddp = gl + (g - gl) * lam; *dlam = (g - gl) * dp; }
-        return eha_valve_flow(g, gl, lam, dp);
-    } else {
-        double k = sqrt(law[1]), f = eha_orifice_flow(k, dp, law[2]);
-        if (ddp) { *ddp = gl + (g - gl) * lam * eha_orifice_flow_d(k, dp, law[2]); *dlam = (g - gl) * f; }
-        return gl * dp + (g - gl) * lam * f;
-    }
-}
-
 /* a check valve (or relief) passing from in to out, opening on dpo (its
  * derivatives by p_in, p_out: dpi, dpo_out) with the flow law on dp */
 int eha_check_flow(const eha_inst *c, eha_eval *e, double *dy, double dpo)
@@ -60,31 +41,34 @@ void eha_check_jacobian(const eha_inst *c, const eha_eval *e, eha_jac *J, double
     const double *q = c->p;
     int a = c->node[0], b = c->node[1];
     double dp = e->p[a] - e->p[b], z = (dpo - q[CRACK]) / q[TR], fd, fl;
-    double gd = q[G] - q[GLEAK];
-    if (q[LAW] < 0.5) { /* today's expression, as before */
-        if (din == 1.0 && dout == -1.0) {
-            eha_jac_pass_dp(J, c, q[GLEAK] + gd * eha_smoothstep(z) + gd * eha_smoothstep_d(z) / q[TR] * dp);
-            return;
-        }
-    }
     eha_valve_law(q + LAW, q[G], q[GLEAK], eha_smoothstep(z), dp, &fd, &fl);
     fl *= eha_smoothstep_d(z) / q[TR];
     eha_jac_pass(J, a, b, a, fd + fl * din);
     eha_jac_pass(J, a, b, b, -fd + fl * dout);
 }
 
-/* also the relief valve's with its spring chamber drained to the outlet */
+/* also the relief valve's with its spring chamber drained to the outlet; the
+ * laminar law (the paper circuit's) as before issue 19, in line */
 int eha_check_valve_flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
+    const double *q = c->p;
+    int a = c->node[0], b = c->node[1];
+    double dp = e->p[a] - e->p[b];
     (void)y;
-    return eha_check_flow(c, e, dy, e->p[c->node[0]] - e->p[c->node[1]]);
+    if (q[LAW] > 0.5) return eha_check_flow(c, e, dy, dp);
+    eha_pass_flow(c, e, eha_valve_flow(q[G], q[GLEAK], eha_smoothstep((dp - q[CRACK]) / q[TR]), dp), dy);
+    return EHA_OK;
 }
 
-/* d flow / d dp = G(lambda) + (G_max - G_leak) lambda'(dp) dp (laminar) */
+/* d flow / d dp = G(lambda) + (G_max - G_leak) lambda'(dp) dp (laminar, in line) */
 void eha_check_valve_jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
 {
+    const double *q = c->p;
+    double dp = e->p[c->node[0]] - e->p[c->node[1]], z = (dp - q[CRACK]) / q[TR];
+    double gd = q[G] - q[GLEAK];
     (void)y;
-    eha_check_jacobian(c, e, J, e->p[c->node[0]] - e->p[c->node[1]], 1.0, -1.0);
+    if (q[LAW] > 0.5) { eha_check_jacobian(c, e, J, dp, 1.0, -1.0); return; }
+    eha_jac_pass_dp(J, c, q[GLEAK] + gd * eha_smoothstep(z) + gd * eha_smoothstep_d(z) / q[TR] * dp);
 }
 
 static int setup(eha_inst *c, int *bad)

@@ -48,10 +48,11 @@ static int setup(eha_inst *c, int *bad)
 {
     if (c->p[LAW] != 0.0 && c->p[LAW] != 1.0) { *bad = LAW; return EHA_ERR_PARAM; }
     if (c->p[CLIP] != 0.0 && c->p[CLIP] != 1.0) { *bad = CLIP; return EHA_ERR_PARAM; }
+    c->d[0] = (c->p[LAW] > 0.5 || c->p[CLIP] > 0.5) ? 1.0 : 0.0; /* an option on: flows_ext */
     return EHA_OK;
 }
 
-static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
+EHA_NOINLINE static int flows_ext(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     const double *q = c->p;
     int n = c->node[0], lo = c->node[1];
@@ -75,7 +76,7 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 
 /* flow = G(lambda) (p_low - p_line): its derivatives with respect to the
  * three port pressures (lambda's through the smooth steps) */
-static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+EHA_NOINLINE static void jacobian_ext(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
 {
     const double *q = c->p;
     int n = c->node[0], lo = c->node[1], pi = c->node[2];
@@ -111,6 +112,57 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
         eha_jac_pass(J, lo, n, lo, fl * dlo + fd);
         eha_jac_pass(J, lo, n, pi, fl * dpi);
     }
+}
+
+/* the paper circuit's POCV (laminar, pilot not clipped): as before issue 19 */
+static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
+{
+    const double *q = c->p;
+    int n = c->node[0], lo = c->node[1];
+    double pl, plo, pp, lam, flow;
+    if (c->d[0] != 0.0) return flows_ext(c, e, y, dy);
+    pl = e->p[n], plo = e->p[lo], pp = e->p[c->node[2]];
+    if (q[PHI] > 0.0) {
+        lam = eha_smoothstep(((plo - pl) + q[PHI] * (pp - plo) - q[CRACK]) / q[TR]);
+    } else {
+        double lc = eha_smoothstep((plo - pl - q[CRACK]) / q[TR]);
+        double lp = eha_smoothstep((pp - plo - q[PILOT]) / q[TR]);
+        lam = 1.0 - (1.0 - lc) * (1.0 - lp);
+    }
+    flow = eha_valve_flow(q[G], q[GLEAK], lam, plo - pl); /* low side -> line */
+    e->q[n] += flow;
+    e->q[lo] -= flow;
+    dy[c->q0] = flow;
+    return EHA_OK;
+}
+
+static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
+{
+    const double *q = c->p;
+    int n = c->node[0], lo = c->node[1], pi = c->node[2];
+    double pl, plo, pp, d, gd, lam, dl, dlo, dpi, g;
+    if (c->d[0] != 0.0) { jacobian_ext(c, e, y, J); return; }
+    pl = e->p[n], plo = e->p[lo], pp = e->p[pi], d = plo - pl, gd = q[G] - q[GLEAK];
+    if (q[PHI] > 0.0) {
+        double z = ((plo - pl) + q[PHI] * (pp - plo) - q[CRACK]) / q[TR], s = eha_smoothstep_d(z) / q[TR];
+        lam = eha_smoothstep(z);
+        dl = -s;
+        dlo = s * (1.0 - q[PHI]);
+        dpi = s * q[PHI];
+    } else {
+        double zc = (plo - pl - q[CRACK]) / q[TR], zp = (pp - plo - q[PILOT]) / q[TR];
+        double lc = eha_smoothstep(zc), lp = eha_smoothstep(zp);
+        double sc = eha_smoothstep_d(zc) / q[TR] * (1.0 - lp), sp = eha_smoothstep_d(zp) / q[TR] * (1.0 - lc);
+        lam = 1.0 - (1.0 - lc) * (1.0 - lp);
+        dl = -sc;
+        dlo = sc - sp;
+        dpi = sp;
+    }
+    g = q[GLEAK] + gd * lam;
+    /* the flow passes from the low side into the line */
+    eha_jac_pass(J, lo, n, n, gd * dl * d - g);
+    eha_jac_pass(J, lo, n, lo, gd * dlo * d + g);
+    eha_jac_pass(J, lo, n, pi, gd * dpi * d);
 }
 
 const eha_comp_class eha_comp_pocv = {

@@ -50,14 +50,12 @@ static double fill(const eha_inst *c, const eha_eval *e, double w, double *dpa, 
                          FILL_WS, dpa, dpb, dw);
 }
 
-static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
+/* with the fill ratio */
+EHA_NOINLINE static int flows_fill(const eha_inst *c, eha_eval *e, double *dy)
 {
     int a = c->node[0], b = c->node[1];
-    double dp = e->p[a] - e->p[b];
-    double w = e->s[c->node[2]];
-    double q = (c->d[1] > 0.0 ? fill(c, e, w, NULL, NULL, NULL) * c->d[0] * w : c->d[0] * w)
-               - c->p[CL] * dp;
-    (void)y;
+    double dp = e->p[a] - e->p[b], w = e->s[c->node[2]];
+    double q = fill(c, e, w, NULL, NULL, NULL) * c->d[0] * w - c->p[CL] * dp;
     e->q[a] += q;
     e->q[b] -= q;
     dy[c->q0] = q;
@@ -66,13 +64,44 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     return EHA_OK;
 }
 
+static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
+{
+    int a = c->node[0], b = c->node[1];
+    double dp, q;
+    (void)y;
+    if (c->d[1] > 0.0) return flows_fill(c, e, dy);
+    dp = e->p[a] - e->p[b];
+    q = c->d[0] * e->s[c->node[2]] - c->p[CL] * dp;
+    e->q[a] += q;
+    e->q[b] -= q;
+    dy[c->q0] = q;
+    dy[c->q0 + 1] = fabs(q);
+    dy[c->q0 + 2] = q * dp;
+    return EHA_OK;
+}
+
+EHA_NOINLINE static void jacobian_fill(const eha_inst *c, const eha_eval *e, eha_jac *J);
+
 /* Q = k omega - C_pl (p_a - p_b) from b into a */
 static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
 {
     int a = c->node[0], b = c->node[1], ks = eha_jac_col(J, c->node[2]);
-    double fl = 1.0, fpa = 0.0, fpb = 0.0, fw = 0.0, w = e->s[c->node[2]];
     (void)y;
-    if (c->d[1] > 0.0) fl = fill(c, e, w, &fpa, &fpb, &fw);
+    if (c->d[1] > 0.0) { jacobian_fill(c, e, J); return; }
+    eha_jac_pass(J, b, a, a, -c->p[CL]);
+    eha_jac_pass(J, b, a, b, c->p[CL]);
+    if (ks >= 0) {
+        J->dq[a][ks] += c->d[0];
+        J->dq[b][ks] -= c->d[0];
+    }
+}
+
+/* the fill ratio's terms */
+EHA_NOINLINE static void jacobian_fill(const eha_inst *c, const eha_eval *e, eha_jac *J)
+{
+    int a = c->node[0], b = c->node[1], ks = eha_jac_col(J, c->node[2]);
+    double fl, fpa, fpb, fw, w = e->s[c->node[2]];
+    fl = fill(c, e, w, &fpa, &fpb, &fw);
     eha_jac_pass(J, b, a, a, -c->p[CL] + fpa * c->d[0] * w);
     eha_jac_pass(J, b, a, b, c->p[CL] + fpb * c->d[0] * w);
     if (ks >= 0) {

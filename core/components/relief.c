@@ -29,19 +29,33 @@ static int setup(eha_inst *c, int *bad)
 {
     if (c->p[LAW] != 0.0 && c->p[LAW] != 1.0) { *bad = LAW; return EHA_ERR_PARAM; }
     if (c->p[REF] != 0.0 && c->p[REF] != 1.0) { *bad = REF; return EHA_ERR_PARAM; }
+    c->d[0] = (c->p[LAW] > 0.5 || c->p[REF] > 0.5) ? 1.0 : 0.0; /* an option on */
     return EHA_OK;
 }
 
+/* the paper circuit's (drained to the outlet, laminar) in line, as before issue 19 */
 static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
-    if (c->p[REF] < 0.5) return eha_check_valve_flows(c, e, y, dy);
-    return eha_check_flow(c, e, dy, e->p[c->node[0]]);
+    const double *q = c->p;
+    int a = c->node[0], b = c->node[1];
+    double dp = e->p[a] - e->p[b];
+    (void)y;
+    if (c->d[0] != 0.0) return eha_check_flow(c, e, dy, q[REF] > 0.5 ? e->p[a] : dp);
+    eha_pass_flow(c, e, eha_valve_flow(q[G], q[GLEAK], eha_smoothstep((dp - q[SET]) / q[TR]), dp), dy);
+    return EHA_OK;
 }
 
 static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
 {
-    if (c->p[REF] < 0.5) eha_check_valve_jacobian(c, e, y, J);
-    else eha_check_jacobian(c, e, J, e->p[c->node[0]], 1.0, 0.0);
+    const double *q = c->p;
+    double dp = e->p[c->node[0]] - e->p[c->node[1]], z = (dp - q[SET]) / q[TR];
+    double gd = q[G] - q[GLEAK];
+    (void)y;
+    if (c->d[0] != 0.0) {
+        eha_check_jacobian(c, e, J, q[REF] > 0.5 ? e->p[c->node[0]] : dp, 1.0, q[REF] > 0.5 ? 0.0 : -1.0);
+        return;
+    }
+    eha_jac_pass_dp(J, c, q[GLEAK] + gd * eha_smoothstep(z) + gd * eha_smoothstep_d(z) / q[TR] * dp);
 }
 
 const eha_comp_class eha_comp_relief = {

@@ -14,8 +14,6 @@
 
 #include "eha/eha_component.h"
 
-double eha_orifice_flow(double k, double dp, double tr);
-double eha_orifice_flow_d(double k, double dp, double tr);
 
 enum { QR, DPR, WN, ZETA, TR, LEAK, LAP, STROKE, NP };
 

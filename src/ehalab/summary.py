@@ -241,6 +241,8 @@ def run_warnings(res) -> list[str]:
         One message per finding (empty for a run with none).
     """
     d, msgs = res.data, []
+    if not any("cav" in c or c.endswith(("_empty", "_full")) for c in d):
+        return msgs  # a circuit with neither (the paper's): nothing to look at
     t = np.asarray(d["t"], float)
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     for col, largest, t_max, dur in _cavities(d):

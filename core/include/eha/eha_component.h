@@ -154,6 +154,13 @@ int eha_comp_param(int cls, int k, const char **key, const char **unit, double *
 int eha_comp_output(int cls, int k, const char **name, const char **unit, const char **doc);
 
 /* shared helpers of the component files */
+/* an option's code path kept out of line, so that the default path (the paper
+ * circuit's) compiles as it did before the option */
+#if defined(__GNUC__)
+#define EHA_NOINLINE __attribute__((noinline))
+#else
+#define EHA_NOINLINE
+#endif
 /* C2 smooth step (quintic): 0 for z <= 0, 1 for z >= 1, first and second
  * derivatives continuous, so the higher-order integrators keep their order
  * across valve openings */
@@ -190,8 +197,26 @@ static inline void eha_pass_flow(const eha_inst *c, eha_eval *e, double flow, do
     {".flow_law", "", 0.0, 0.0, 1.0, "0: laminar, flow = G dp (the paper's); 1: turbulent, the same flow at the rated pressure drop and sqrt(dp) above the laminar transition"}, \
     {".rated_pressure_drop", "Pa", 1.5e5, 1.0, 1e9, "pressure drop at which the turbulent law passes the laminar conductance's flow G dp_r (24 L/min at 1.5 bar)"}, \
     {".laminar_transition", "Pa", 5e3, 1.0, 1e8, "pressure drop below which the turbulent law turns laminar (regularisation)"}
-double eha_valve_law(const double *law, double g, double gl, double lam, double dp, double *ddp,
-                     double *dlam);
+double eha_orifice_flow(double k, double dp, double tr);
+double eha_orifice_flow_d(double k, double dp, double tr);
+/* the flow law of the check valve, the relief and the POCV (docs/model.md [M5c]):
+ * laminar G(lambda) dp (law 0: eha_valve_flow's operations), or
+ * G_leak dp + (G - G_leak) lambda sqrt(dp_r) dp / (dp^2 + dp_t^2)^(1/4) (law 1),
+ * and its derivatives by dp (*ddp) and by lambda (*dlam); law = the three
+ * EHA_VALVE_LAW_PARAMS values */
+static inline double eha_valve_law(const double *law, double g, double gl, double lam, double dp,
+                                   double *ddp, double *dlam)
+{
+    double f, k;
+    if (law[0] < 0.5) {
+        if (ddp) { *ddp = gl + (g - gl) * lam; *dlam = (g - gl) * dp; }
+        return (gl + (g - gl) * lam) * dp;
+    }
+    k = sqrt(law[1]);
+    f = eha_orifice_flow(k, dp, law[2]);
+    if (ddp) { *ddp = gl + (g - gl) * lam * eha_orifice_flow_d(k, dp, law[2]); *dlam = (g - gl) * f; }
+    return gl * dp + (g - gl) * lam * f;
+}
 
 /* laminar valve flow G(lambda) dp with G = G_leak + (G_max - G_leak) lambda (docs/model.md [M5]) */
 static inline double eha_valve_flow(double g_max, double g_leak, double lambda, double dp)
