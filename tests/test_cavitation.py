@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab.summary import run_warnings, summarize
+from ehalab.analysis.summary import summarize
+from ehalab.sim.runwarnings import run_warnings
 
 #: eha-accumulator, 100 rpm open loop from 30 mm under 1 kN, the accumulator at 5.3 bar
 #: (pre-charge 5 bar): it holds 3.4 cm^3, 44 mm of the rod's volume, and empties at

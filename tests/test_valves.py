@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from ehalab import _core
+from ehalab.model import core as _core
 
 
 def _model(lines, values):
