@@ -13,7 +13,7 @@
 #include "eha_paper.h"
 
 /* the eha-paper circuit: parameter, dynamic-state and column counts (setup checks them) */
-#define NP 46
+#define NP 55 /* 46 + issue 19: the pump's fill pressure, the POCV's and the relief's flow law (3 each), the pilot clip, the relief's reference */
 #define ND 6
 #define NC 39
 static eha_model *M;
