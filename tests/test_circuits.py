@@ -20,7 +20,7 @@ from ehalab.reference.refmodel import CoreRHS
 from ehalab.sim.result import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
-BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-paper", "valve-cylinder"]
+BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-drive", "eha-paper", "valve-cylinder"]
 
 
 def _areas(v):
@@ -339,7 +339,8 @@ def test_studies_take_the_circuit_keys():
 
 
 @pytest.mark.parametrize("scenario", ["eha-paper-openloop", "eha-accumulator-openloop",
-                                      "eha-double-rod-openloop", "valve-cylinder-openloop"])
+                                      "eha-double-rod-openloop", "valve-cylinder-openloop",
+                                      "eha-drive-openloop", "eha-drive-inductance"])
 def test_component_transcription_matches_the_c_components(scenario):
     from ehalab.reference.refcircuit import CircuitRHS
 
@@ -347,6 +348,20 @@ def test_component_transcription_matches_the_c_components(scenario):
           "plant.cylinder.static_friction": "80 N"}
     if "paper" in scenario:
         ov.update({"plant.pocv.pilot_ratio": 3.0, "plant.servo.natural_frequency": "200 rad/s"})
+    if scenario == "eha-accumulator-openloop":  # the valve laws and references of [M5c]
+        ov.update({"plant.pocv.flow_law": 1, "plant.pocv.pilot_clip": 1,
+                   "plant.relief.flow_law": 1, "plant.relief.reference": 1})
+    if scenario == "eha-double-rod-openloop":
+        ov.update({"plant.check.flow_law": 1})
+    if "valve-cylinder" in scenario:
+        ov.update({"plant.valve.lap": 0.05})
+    if "drive" in scenario:  # the limits, the case drain and the fill band all reached
+        ov.update({"plant.pump.external_leakage_coefficient": 1e-12,
+                   "plant.pump.fill_pressure": "1.2 bar", "plant.motor.current_limit": "12 A",
+                   "plant.motor.bus_voltage": "60 V"})
+    if scenario == "eha-drive-inductance":
+        scenario = "eha-drive-openloop"
+        ov.update({"plant.motor.inductance": "10 mH"})
     sc = ehalab.load_scenario(scenario, ov)
     core = CoreRHS(sc)
     py = CircuitRHS(sc.circuit, sc.values)

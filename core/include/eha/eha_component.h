@@ -23,6 +23,7 @@
 #ifndef EHA_COMPONENT_H
 #define EHA_COMPONENT_H
 
+#include <math.h>
 #include <stddef.h>
 
 #include "eha_ctrl.h" /* eha_param_desc */
@@ -43,7 +44,10 @@ extern "C" {
 #define EHA_NDERIVED 8    /* derived constants of one component */
 #define EHA_NAMELEN 48    /* instance / node / key / column names, with the terminating 0 */
 
-typedef enum eha_port_type { EHA_PORT_HYD = 0, EHA_PORT_MECH = 1, EHA_PORT_SIG = 2 } eha_port_type;
+/* a rotational port (a shaft) uses the mechanical node arrays of eha_eval: v
+ * its speed [rad/s], f the net torque on it [N m] (fl the load at rest, init),
+ * x unused; its Jacobian column is its speed's state */
+typedef enum eha_port_type { EHA_PORT_HYD = 0, EHA_PORT_MECH = 1, EHA_PORT_SIG = 2, EHA_PORT_ROT = 3 } eha_port_type;
 
 typedef struct eha_port_desc {
     const char *name;
@@ -121,7 +125,8 @@ typedef struct eha_comp_class {
     int (*flows)(const eha_inst *c, eha_eval *e, const double *y, double *dy);
     int (*rates)(const eha_inst *c, eha_eval *e, const double *y, double *dy);
     /* pass 0: own states from parameters; pass 1 (potentials known): states
-     * that depend on others (pressures from a force balance) */
+     * that depend on others (pressures from a force balance); pass 2: loads
+     * at rest on a shaft (e->fl); pass 3: the drives that hold them */
     int (*init)(const eha_inst *c, eha_eval *e, double *y, int pass);
     int (*check)(const eha_inst *c, const eha_eval *e, const double *y);
     /* outputs from the evaluated circuit (e after the rates phase, dy) */
@@ -149,6 +154,13 @@ int eha_comp_param(int cls, int k, const char **key, const char **unit, double *
 int eha_comp_output(int cls, int k, const char **name, const char **unit, const char **doc);
 
 /* shared helpers of the component files */
+/* an option's code path kept out of line, so that the default path (the paper
+ * circuit's) compiles as it did before the option */
+#if defined(__GNUC__)
+#define EHA_NOINLINE __attribute__((noinline))
+#else
+#define EHA_NOINLINE
+#endif
 /* C2 smooth step (quintic): 0 for z <= 0, 1 for z >= 1, first and second
  * derivatives continuous, so the higher-order integrators keep their order
  * across valve openings */
@@ -177,6 +189,33 @@ static inline void eha_pass_flow(const eha_inst *c, eha_eval *e, double flow, do
     e->q[c->node[0]] -= flow;
     e->q[c->node[1]] += flow;
     dy[c->q0] = flow;
+}
+
+/* the flow-law parameters of the check valve, relief and POCV (in this order,
+ * after their others: eha_valve_law in check_valve.c) */
+#define EHA_VALVE_LAW_PARAMS \
+    {".flow_law", "", 0.0, 0.0, 1.0, "0: laminar, flow = G dp (the paper's); 1: turbulent, the same flow at the rated pressure drop and sqrt(dp) above the laminar transition"}, \
+    {".rated_pressure_drop", "Pa", 1.5e5, 1.0, 1e9, "pressure drop at which the turbulent law passes the laminar conductance's flow G dp_r (24 L/min at 1.5 bar)"}, \
+    {".laminar_transition", "Pa", 5e3, 1.0, 1e8, "pressure drop below which the turbulent law turns laminar (regularisation)"}
+double eha_orifice_flow(double k, double dp, double tr);
+double eha_orifice_flow_d(double k, double dp, double tr);
+/* the flow law of the check valve, the relief and the POCV (docs/model.md [M5c]):
+ * laminar G(lambda) dp (law 0: eha_valve_flow's operations), or
+ * G_leak dp + (G - G_leak) lambda sqrt(dp_r) dp / (dp^2 + dp_t^2)^(1/4) (law 1),
+ * and its derivatives by dp (*ddp) and by lambda (*dlam); law = the three
+ * EHA_VALVE_LAW_PARAMS values */
+static inline double eha_valve_law(const double *law, double g, double gl, double lam, double dp,
+                                   double *ddp, double *dlam)
+{
+    double f, k;
+    if (law[0] < 0.5) {
+        if (ddp) { *ddp = gl + (g - gl) * lam; *dlam = (g - gl) * dp; }
+        return (gl + (g - gl) * lam) * dp;
+    }
+    k = sqrt(law[1]);
+    f = eha_orifice_flow(k, dp, law[2]);
+    if (ddp) { *ddp = gl + (g - gl) * lam * eha_orifice_flow_d(k, dp, law[2]); *dlam = (g - gl) * f; }
+    return gl * dp + (g - gl) * lam * f;
 }
 
 /* laminar valve flow G(lambda) dp with G = G_leak + (G_max - G_leak) lambda (docs/model.md [M5]) */
@@ -215,6 +254,23 @@ static inline double eha_smoothstep_d(double z)
 {
     if (z <= 0.0 || z >= 1.0) return 0.0;
     return 30.0 * z * z * (z - 1.0) * (z - 1.0);
+}
+
+/* a pump's fill ratio (docs/model.md [P1]): the suction port's (b for w > 0, a
+ * for w < 0) S((p + off) k), off = p_atm - p_vap, k = 1 / (p_fill - p_vap),
+ * blended by (1 + tanh(w / ws)) / 2; its derivatives by p_a, p_b and w when
+ * dpa is not NULL */
+static inline double eha_pump_fill(double pa, double pb, double w, double off, double k, double ws,
+                                   double *dpa, double *dpb, double *dw)
+{
+    double th = tanh(w / ws), sg = 0.5 * (1.0 + th), za = (pa + off) * k, zb = (pb + off) * k;
+    double fa = eha_smoothstep(za), fb = eha_smoothstep(zb);
+    if (dpa) {
+        *dpa = (1.0 - sg) * eha_smoothstep_d(za) * k;
+        *dpb = sg * eha_smoothstep_d(zb) * k;
+        *dw = (fb - fa) * 0.5 * (1.0 - th * th) / ws;
+    }
+    return sg * fb + (1.0 - sg) * fa;
 }
 
 /* Jacobian of a two-port element whose flow from port 0 to port 1 depends on

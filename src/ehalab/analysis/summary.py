@@ -15,7 +15,9 @@
 - anything else: IAE, RMSE and max ``|e|`` over the run.
 
 Every kind adds the control effort (total variation of u) and the pump's
-hydraulic energy where the run has it.
+hydraulic energy where the run has it, and a run that cavitates its cavities
+(:func:`ehalab.sim.runwarnings.run_warnings` gives the same as warnings: which line, for how long, the
+largest cavity; an accumulator that ran empty or full).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..sim.runwarnings import cavities
 from . import metrics
 
 __all__ = ["Summary", "summarize", "steady_window_start", "step_segments", "step_results"]
@@ -235,4 +238,9 @@ def summarize(res) -> Summary:
     if all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump")):
         s.add("hydraulic_energy", metrics.hydraulic_energy(d["t"], d["q_pump"], d["p1"], d["p2"]),
               "J", "pump energy")
+    for col, largest, _t_max, dur in cavities(d):
+        s.add(f"cavity_max_{col}", largest, "m**3", f"cavitation ({col}): largest cavity", 1e6,
+              "cm^3")
+        s.add(f"cavity_time_{col}", dur, "s", f"cavitation ({col}) time")
     return s
+

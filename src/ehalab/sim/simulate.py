@@ -24,11 +24,17 @@ from ..model.scenario import (
 from .loop import Loop, columns_of, controller_for
 from .plant import Plant
 from .result import CSV_COLUMNS, Result, interrupted
+from .runwarnings import run_warnings
 
 __all__ = ["simulate", "MAX_SAMPLES"]
 
 #: most control samples in one run (each row holds every output column in float64)
 MAX_SAMPLES = 2_000_000
+
+
+def _warn_run(res: Result) -> None:
+    for msg in run_warnings(res):  # cavitation, an accumulator empty or full
+        warnings.warn(msg, RuntimeWarning, stacklevel=3)
 
 
 def _warn_stiff(sc: Scenario, stats: dict[str, int]) -> None:
@@ -100,10 +106,12 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
         res = Result(columns_of(out, done, pl.columns), sc, controller, pl.stats())
         if rc:
             pl.raise_failure(rc, res)
+        _warn_run(res)
         _warn_stiff(sc, res.stats)
         return res
     ctrl, label = controller_for(controller, sc)
     res = Loop(pl, ctrl, label).run(n, out, sc)
+    _warn_run(res)
     _warn_stiff(sc, res.stats)
     return res
 
