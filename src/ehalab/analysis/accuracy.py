@@ -121,7 +121,7 @@ def compare(scenario: str, controller: str, solver: str, ref: Reference) -> Accu
 
 
 def markdown(rows: list[Accuracy], solvers: list[str]) -> str:
-    """The table: one line per scenario and controller, max |dx| [um] / max |dp|
+    """The table: one line per scenario and controller, max ``|dx|`` [um] / max ``|dp|``
     [bar] per solver (and, for a chaotic run, the RMSE difference), and the
     compared span."""
     head = "| scenario | controller | " + " | ".join(f"{s} dx um / dp bar" for s in solvers) + \

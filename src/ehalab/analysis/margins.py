@@ -53,7 +53,7 @@ class Loop:
     crossover_rad_s : float
         Gain-crossover frequency [rad/s].
     sensitivity_peak : float
-        max |S(e^{j w dt})| up to the Nyquist frequency.
+        max ``|S(e^{j w dt})|`` up to the Nyquist frequency.
     stable : bool
         Closed-loop poles inside the unit circle.
     """

@@ -33,7 +33,7 @@ What is compared (docs/controllers.md, sections 14-18, and docs/bench.md):
 
 Metrics (C-side, :data:`ehalab.studies.METRICS`): on the sine cases over the
 steady window, the second half of the run (t >= 10 s on the paper's), on the
-step cases over the whole run with the steady error = |e| at the last sample.
+step cases over the whole run with the steady error = ``|e|`` at the last sample.
 """
 
 from __future__ import annotations

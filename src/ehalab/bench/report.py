@@ -160,7 +160,7 @@ def _img(p: Path) -> str:
 
 
 def write(out: Path, lg: dict, runs) -> dict:
-    """Write league.json, league.md, league.html, runs.csv and figures/*.png."""
+    """Write league.json, league.md, league.html, runs.csv and ``figures/*.png``."""
     out = Path(out)
     figs = {}
     for case, c in lg["cases"].items():
