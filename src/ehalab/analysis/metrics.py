@@ -53,6 +53,25 @@ __all__ = [
 ]
 
 
+def _tracking_metric(summary: str, result: str,
+                     window: str = "Only samples with ``t >= t_start`` are used [s]. Default: all."):
+    """The numpydoc docstring every tracking-error metric shares, from its summary, its
+    window rule and what it returns (the function itself keeps only what differs)."""
+    text = " " * 8 + window.replace("\n", "\n" + " " * 8)
+    doc = (f"{summary}\n\n    Parameters\n    ----------\n    t : array_like\n"
+           "        Time stamps [s], strictly increasing.\n    x_ref : array_like\n"
+           "        Reference position [m].\n    x : array_like\n        Actual position [m].\n"
+           f"    t_start : float, optional\n{text}\n\n    Returns\n    -------\n    float\n"
+           f"        {result}\n\n    Raises\n    ------\n    ValueError\n"
+           "        On invalid inputs or a window with fewer than 2 samples.\n    ")
+
+    def deco(f):
+        f.__doc__ = doc
+        return f
+
+    return deco
+
+
 def _tracking(
     t: ArrayLike,
     x_ref: ArrayLike,
@@ -117,158 +136,50 @@ def error(t: ArrayLike, x_ref: ArrayLike, x: ArrayLike) -> np.ndarray:
     return r - y
 
 
+@_tracking_metric("Integral of the absolute error, ``∫ |e| dt``.", result="IAE [m·s].")
 def iae(
     t: ArrayLike, x_ref: ArrayLike, x: ArrayLike, t_start: float | None = None
 ) -> float:
-    """Integral of the absolute error, ``∫ |e| dt``.
-
-    Parameters
-    ----------
-    t : array_like
-        Time stamps [s], strictly increasing.
-    x_ref : array_like
-        Reference position [m].
-    x : array_like
-        Actual position [m].
-    t_start : float, optional
-        Only samples with ``t >= t_start`` are used [s]. Default: all.
-
-    Returns
-    -------
-    float
-        IAE [m·s].
-
-    Raises
-    ------
-    ValueError
-        On invalid inputs or a window with fewer than 2 samples.
-    """
     tw, ew = _tracking(t, x_ref, x, t_start)
     return float(trapezoid(np.abs(ew), tw))
 
 
+@_tracking_metric("Integral of the squared error, ``∫ e² dt``.", result="ISE [m²·s].")
 def ise(
     t: ArrayLike, x_ref: ArrayLike, x: ArrayLike, t_start: float | None = None
 ) -> float:
-    """Integral of the squared error, ``∫ e² dt``.
-
-    Parameters
-    ----------
-    t : array_like
-        Time stamps [s], strictly increasing.
-    x_ref : array_like
-        Reference position [m].
-    x : array_like
-        Actual position [m].
-    t_start : float, optional
-        Only samples with ``t >= t_start`` are used [s]. Default: all.
-
-    Returns
-    -------
-    float
-        ISE [m²·s].
-
-    Raises
-    ------
-    ValueError
-        On invalid inputs or a window with fewer than 2 samples.
-    """
     tw, ew = _tracking(t, x_ref, x, t_start)
     return float(trapezoid(ew * ew, tw))
 
 
+@_tracking_metric("Integral of time-weighted absolute error, ``∫ (t - t0) |e| dt``.",
+                  window="Only samples with ``t >= t_start`` are used and the weighting time is\n"
+                         "measured from ``t0 = t_start`` [s]. Default: all samples, ``t0 = t[0]``.",
+                  result="ITAE [m·s²].")
 def itae(
     t: ArrayLike, x_ref: ArrayLike, x: ArrayLike, t_start: float | None = None
 ) -> float:
-    """Integral of time-weighted absolute error, ``∫ (t - t0) |e| dt``.
-
-    Parameters
-    ----------
-    t : array_like
-        Time stamps [s], strictly increasing.
-    x_ref : array_like
-        Reference position [m].
-    x : array_like
-        Actual position [m].
-    t_start : float, optional
-        Only samples with ``t >= t_start`` are used and the weighting time is
-        measured from ``t0 = t_start`` [s]. Default: all samples, ``t0 = t[0]``.
-
-    Returns
-    -------
-    float
-        ITAE [m·s²].
-
-    Raises
-    ------
-    ValueError
-        On invalid inputs or a window with fewer than 2 samples.
-    """
     tw, ew = _tracking(t, x_ref, x, t_start)
     t0 = float(np.asarray(t, dtype=float)[0]) if t_start is None else float(t_start)
     return float(trapezoid((tw - t0) * np.abs(ew), tw))
 
 
+@_tracking_metric("Time-weighted root-mean-square error, ``sqrt(∫ e² dt / T)``.\n\n"
+                  "    ``T`` is the duration of the evaluation window (first to last sample in\n"
+                  "    it), so non-uniform sampling does not bias the result.", result="RMSE [m].")
 def rmse(
     t: ArrayLike, x_ref: ArrayLike, x: ArrayLike, t_start: float | None = None
 ) -> float:
-    """Time-weighted root-mean-square error, ``sqrt(∫ e² dt / T)``.
-
-    ``T`` is the duration of the evaluation window (first to last sample in
-    it), so non-uniform sampling does not bias the result.
-
-    Parameters
-    ----------
-    t : array_like
-        Time stamps [s], strictly increasing.
-    x_ref : array_like
-        Reference position [m].
-    x : array_like
-        Actual position [m].
-    t_start : float, optional
-        Only samples with ``t >= t_start`` are used [s]. Default: all.
-
-    Returns
-    -------
-    float
-        RMSE [m].
-
-    Raises
-    ------
-    ValueError
-        On invalid inputs or a window with fewer than 2 samples.
-    """
     tw, ew = _tracking(t, x_ref, x, t_start)
     duration = float(tw[-1] - tw[0])
     return math.sqrt(float(trapezoid(ew * ew, tw)) / duration)
 
 
+@_tracking_metric("Maximum absolute tracking error over the window, ``max |e|``.",
+                  result="Maximum absolute error [m].")
 def max_abs_error(
     t: ArrayLike, x_ref: ArrayLike, x: ArrayLike, t_start: float | None = None
 ) -> float:
-    """Maximum absolute tracking error over the window, ``max |e|``.
-
-    Parameters
-    ----------
-    t : array_like
-        Time stamps [s], strictly increasing.
-    x_ref : array_like
-        Reference position [m].
-    x : array_like
-        Actual position [m].
-    t_start : float, optional
-        Only samples with ``t >= t_start`` are used [s]. Default: all.
-
-    Returns
-    -------
-    float
-        Maximum absolute error [m].
-
-    Raises
-    ------
-    ValueError
-        On invalid inputs or a window with fewer than 2 samples.
-    """
     _, ew = _tracking(t, x_ref, x, t_start)
     return float(np.max(np.abs(ew)))
 
