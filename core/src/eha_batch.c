@@ -31,6 +31,7 @@ const char *eha_batch_metric_unit(int i)
 /* streaming accumulator of the window metrics */
 typedef struct acc {
     int c_q, c_en;      /* columns of the pump flow and of the source energy (pump or supply), -1 if none */
+    int c_pump_en;      /* column of the pump's energy quadrature, -1 if none */
     double t0;          /* window start and ITAE origin */
     int started;        /* a window sample has been seen */
     double tp, aep, e2p, wp, up, u2p, php; /* previous window sample */
@@ -45,12 +46,15 @@ static void acc_init(acc *a, double t0, const eha_model *m)
     a->t0 = t0;
     a->c_q = eha_sim_column_index(m, "q_pump");
     a->c_en = eha_sim_column_index(m, "energy_pump");
+    a->c_pump_en = a->c_en;
     if (a->c_en < 0) /* no pump: the energy the circuit's supply delivers, int Q_s p_s dt */
         a->c_en = eha_sim_column_index(m, "energy_supply");
 }
 
-/* returns EHA_ERR_NONFINITE if a value entering a metric is not finite */
-static int acc_add(acc *a, const double *row)
+/* returns EHA_ERR_NONFINITE if a value entering a metric is not finite;
+ * step_peak: the largest line pressure over the solver's accepted steps since
+ * the previous sample (eha_sim_take_step_peak) */
+static int acc_add(acc *a, const double *row, double step_peak)
 {
     double t = row[EHA_OUT_T], e, ae, e2, w, u, u2, ph, pm;
     if (!(t >= a->t0)) return EHA_OK; /* before the window */
@@ -76,6 +80,7 @@ static int acc_add(acc *a, const double *row)
         a->hyd += dt * (ph + a->php) / 2.0;
         if (ae > a->maxe) a->maxe = ae;
         if (pm > a->pmax) a->pmax = pm;
+        if (step_peak > a->pmax) a->pmax = step_peak; /* between the samples */
     } else {
         a->started = 1;
         a->t_first = t;
@@ -107,7 +112,8 @@ static void acc_finish(const acc *a, const eha_sim *s, double *m)
     m[EHA_M_MAXE] = a->maxe;
     m[EHA_M_TV] = a->tv;
     m[EHA_M_U2] = a->u2;
-    m[EHA_M_HYD] = a->c_q >= 0 ? a->hyd : NAN;
+    m[EHA_M_HYDS] = a->c_q >= 0 ? a->hyd : NAN;
+    m[EHA_M_HYD] = a->c_q >= 0 && a->c_en == a->c_pump_en ? a->en_last - a->en_first : NAN;
     m[EHA_M_EPUMP] = a->en_last - a->en_first;
     m[EHA_M_EFIN] = a->e_last;
     m[EHA_M_PMAX] = a->pmax;
@@ -179,7 +185,7 @@ static int one_run(const eha_model *tmpl, const double *pp, int ctrl_type, const
         if ((rc = eha_ctrl_step(&c, &m, &u)) != EHA_OK) goto failed_here;
         if ((rc = eha_sim_record(&s, (double)u, &c.out, r)) != EHA_OK) goto failed_here;
         if (o->n_done) *o->n_done = j + 1;
-        if ((rc = acc_add(&a, r)) != EHA_OK) goto failed_here;
+        if ((rc = acc_add(&a, r, eha_sim_take_step_peak(&s))) != EHA_OK) goto failed_here;
         if (j + 1 < n && (rc = eha_sim_apply(&s, (double)u)) != EHA_OK) {
             double tf;
             eha_sim_failure(&s, &tf, y, nd);

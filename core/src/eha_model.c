@@ -90,6 +90,23 @@ int eha_model_output_index(const eha_model *m, const char *name)
     return -1;
 }
 
+int eha_model_output_state(const eha_model *m, int col)
+{
+    int i, k, j;
+    if (!m || col < 0 || col >= m->n_out) return -1;
+    for (i = 0; i < m->n_comp; ++i) {
+        const eha_inst *c = &m->comp[i];
+        const eha_comp_class *cl = eha_comp_get(c->cls);
+        for (k = 0; k < cl->n_outputs; ++k) {
+            if (m->out_slot[c->o0 + k] != col) continue;
+            for (j = 0; j < cl->n_states; ++j)
+                if (!strcmp(cl->states[j].name, cl->outputs[k].name)) return c->s0 + j;
+            return -1;
+        }
+    }
+    return -1;
+}
+
 static const char *port_type_name(int t)
 {
     return t == EHA_PORT_HYD ? "hydraulic" : (t == EHA_PORT_MECH ? "mechanical" : "signal");

@@ -97,6 +97,14 @@ int eha_sim_init(eha_sim *s, const eha_model *model, const eha_solver *solver,
     s->n_extra = 0;
     for (i = 0; i < model->n_out; ++i)
         if (!is_sim_name(model->out_name[i])) s->extra_out[s->n_extra++] = raw_index(model, i);
+    /* the line pressures' in-loop extremum: the solver watches their states */
+    s->solver.n_watch = 0;
+    s->solver.watch_max = -HUGE_VAL;
+    s->peak = -HUGE_VAL;
+    for (i = EHA_MS_P1; i <= EHA_MS_P2; ++i) {
+        int st = eha_model_output_state(model, eha_model_output_index(model, ms_names[i]));
+        if (st >= 0) s->solver.watch[s->solver.n_watch++] = st;
+    }
     in[EHA_IN_U] = 0.0; /* at rest */
     in[EHA_IN_F] = eha_signal_value(load, t0);
     rc = eha_model_initial_state(model, t0, in, s->y);
@@ -199,6 +207,9 @@ int eha_sim_record(eha_sim *s, double u, const eha_ctrl_out *co, double *row)
         row[EHA_OUT_U_RAW] = u;
     }
     for (i = 0; i < s->n_extra; ++i) row[EHA_NSIMCOL + i] = out[s->extra_out[i]];
+    if (row[EHA_OUT_P1] > s->peak) s->peak = row[EHA_OUT_P1];
+    if (row[EHA_OUT_P2] > s->peak) s->peak = row[EHA_OUT_P2];
+    if (s->solver.watch_max > s->peak) s->peak = s->solver.watch_max;
     return EHA_OK;
 }
 
@@ -307,6 +318,22 @@ int eha_sim_failure(const eha_sim *s, double *t, double *y, int n)
     *t = s->fail_t;
     memcpy(y, s->fail_y, sizeof(double) * (size_t)n);
     return s->status;
+}
+
+double eha_sim_peak_pressure(const eha_sim *s)
+{
+    if (!s) return NAN;
+    return s->solver.watch_max > s->peak ? s->solver.watch_max : s->peak;
+}
+
+double eha_sim_take_step_peak(eha_sim *s)
+{
+    double p;
+    if (!s) return NAN;
+    p = s->solver.watch_max;
+    if (p > s->peak) s->peak = p;
+    s->solver.watch_max = -HUGE_VAL;
+    return p;
 }
 
 double eha_sim_time(const eha_sim *s) { return s ? now(s) : 0.0; }

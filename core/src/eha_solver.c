@@ -25,6 +25,8 @@ int eha_solver_init(eha_solver *s, int method, double h, double rtol)
     s->h_max = 0.0;
     s->max_steps = 1000000;
     s->h_next = h;
+    s->n_watch = 0;
+    s->watch_max = -HUGE_VAL;
     return EHA_OK;
 }
 
@@ -60,8 +62,16 @@ static int fail(eha_solver *s, int status, double t, const double *y)
     return status;
 }
 
-/* physical-range check of an accepted state (the model's check callback) */
-#define check_state(m, y) eha_model_check(m, y)
+/* an accepted state: the watched states' running maximum (eha_solver.h:
+ * the in-loop extremum of the pressures, between samples included), then
+ * the physical-range check (the model's check callback) */
+static inline int accepted(eha_solver *s, const eha_model *m, const double *y)
+{
+    int i;
+    for (i = 0; i < s->n_watch; ++i)
+        if (y[s->watch[i]] > s->watch_max) s->watch_max = y[s->watch[i]];
+    return eha_model_check(m, y);
+}
 
 static double err_norm(const ctx *c, const eha_solver *s, const double *y0, const double *y1, const double *e)
 {
@@ -99,7 +109,7 @@ static int rk4(eha_solver *s, ctx *c, double t0, double t1, double *y)
         if ((rc = f(c, t + h, yt, k4)) != EHA_OK) return fail(s, rc, t, y);
         for (i = 0; i < N; ++i) y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         s->stats.steps++;
-        if ((rc = check_state(c->m, y)) != EHA_OK) return fail(s, rc, t + h, y);
+        if ((rc = accepted(s, c->m, y)) != EHA_OK) return fail(s, rc, t + h, y);
     }
     return EHA_OK;
 }
@@ -162,7 +172,7 @@ static int dopri5(eha_solver *s, ctx *c, double t0, double t1, double *y)
             memcpy(y, yn, sizeof yn);
             memcpy(k1, k7, sizeof k7);
             s->stats.steps++;
-            if ((rc = check_state(c->m, y)) != EHA_OK) return fail(s, rc, t, y);
+            if ((rc = accepted(s, c->m, y)) != EHA_OK) return fail(s, rc, t, y);
             fac = err > 0.0 ? 0.9 * pow(err, -0.2) : 5.0;
             if (fac > 5.0) fac = 5.0;
             if (!last || fac < 1.0) h *= fac;
@@ -451,7 +461,7 @@ static inline int ex_body(eha_solver *s, ctx *c, double t0, double t1, double *y
         memcpy(y, yn, sizeof yn);
         memcpy(f0, f1, sizeof f1);
         s->stats.steps++;
-        if ((rc = check_state(c->m, y)) != EHA_OK) return fail(s, rc, t, y);
+        if ((rc = accepted(s, c->m, y)) != EHA_OK) return fail(s, rc, t, y);
         fac = err > 0.0 ? ex_fac(err) : 4.0;
         if (fac > 4.0) fac = 4.0;
         if (!last || fac < 1.0) h *= fac;

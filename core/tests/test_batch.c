@@ -80,20 +80,22 @@ static void setup(void)
     plant[1][I_MASS] = 130.0;
 }
 
+static eha_sim last_sim; /* the last reference run */
+
 /* reference run through eha_sim_run */
 static int sim_run(const double *pp, const double *cp, const eha_signal *ld, double noise,
                    unsigned long long seed, double out[][NC], long *done)
 {
     static eha_model pl;
-    static eha_sim s;
+    eha_sim *s = &last_sim;
     eha_ctrl c;
     int bad_i;
     pl = *M;
     if (eha_model_set_params(&pl, pp, NP, &bad_i)) return -1;
     if (eha_ctrl_init(&c, EHA_CTRL_PID, cp, EHA_PID_NPARAM, TS, &bad_i)) return -1;
-    if (eha_sim_init(&s, &pl, &solver, &ref, ld, &cmd, 0.0, TS)) return -1;
-    if (noise > 0.0) eha_sim_set_sensor(&s, noise, 0.0, seed);
-    return eha_sim_run(&s, &c, NS, &out[0][0], done);
+    if (eha_sim_init(s, &pl, &solver, &ref, ld, &cmd, 0.0, TS)) return -1;
+    if (noise > 0.0) eha_sim_set_sensor(s, noise, 0.0, seed);
+    return eha_sim_run(s, &c, NS, &out[0][0], done);
 }
 
 /* plain trapezoid metrics over rows with t >= t0 */
@@ -114,7 +116,7 @@ static void ref_metrics(double r[][NC], long n, double t0, double *m)
             m[EHA_M_ITAE] += d * ((t - t0) * fabs(e) + wp) / 2;
             m[EHA_M_TV] += fabs(u - up);
             m[EHA_M_U2] += d * (u * u + up * up) / 2;
-            m[EHA_M_HYD] += d * (ph + php) / 2;
+            m[EHA_M_HYDS] += d * (ph + php) / 2;
         } else {
             tf = t;
             m[EHA_M_EPUMP] = -r[k][C_EN];
@@ -127,6 +129,7 @@ static void ref_metrics(double r[][NC], long n, double t0, double *m)
         m[EHA_M_EFIN] = e;
     }
     m[EHA_M_EPUMP] += r[n - 1][C_EN];
+    m[EHA_M_HYD] = m[EHA_M_EPUMP]; /* exact: the pump's quadrature */
     m[EHA_M_RMSE] = sqrt(m[EHA_M_ISE] / (tp - tf));
 }
 
@@ -167,15 +170,20 @@ static void test_equals_sim_run(void)
         CHECK(same);
         ref_metrics(rows, NS, 0.0, m);
         for (c = 0; c < EHA_NMETRIC; ++c) {
-            if (c == EHA_M_STEPS || c == EHA_M_REJ) continue;
+            if (c == EHA_M_STEPS || c == EHA_M_REJ || c == EHA_M_PMAX) continue;
             CHECK_CLOSE(metrics[r][c], m[c], 1e-12);
         }
+        /* the in-loop peak: at least every sample's, and the one the
+         * sim itself kept over the same run (window = the whole run) */
+        CHECK(metrics[r][EHA_M_PMAX] >= m[EHA_M_PMAX]);
+        CHECK(metrics[r][EHA_M_PMAX] == eha_sim_peak_pressure(&last_sim));
         CHECK(metrics[r][EHA_M_STEPS] > 0.0);
         CHECK(metrics[r][EHA_M_IAE] > 0.0);
         CHECK(fabs(metrics[r][EHA_M_MAXE] - 0.04) < 1e-12); /* the step at t = 0 */
-        /* quadrature energy and trapezoid energy agree to a few percent */
-        CHECK(fabs(metrics[r][EHA_M_EPUMP] - metrics[r][EHA_M_HYD]) <
-              0.05 * fabs(metrics[r][EHA_M_HYD]) + 1e-3);
+        /* quadrature energy and trapezoid energy agree to a few percent on
+         * this slow step (they part on fast reversals: the samples alias) */
+        CHECK(fabs(metrics[r][EHA_M_EPUMP] - metrics[r][EHA_M_HYDS]) <
+              0.05 * fabs(metrics[r][EHA_M_HYDS]) + 1e-3);
     }
     CHECK(metrics[1][EHA_M_IAE] != metrics[0][EHA_M_IAE]); /* 130 kg differs */
     /* without the series buffer: same metrics */
@@ -196,7 +204,7 @@ static void test_window(void)
     sim_run(plant[0], ctrl[0], &load, 0.0, 0, rows, &done);
     ref_metrics(rows, NS, 0.5, m);
     for (c = 0; c < EHA_NMETRIC; ++c)
-        if (c != EHA_M_STEPS && c != EHA_M_REJ) CHECK_CLOSE(metrics[0][c], m[c], 1e-12);
+        if (c != EHA_M_STEPS && c != EHA_M_REJ && c != EHA_M_PMAX) CHECK_CLOSE(metrics[0][c], m[c], 1e-12);
     CHECK(metrics[0][EHA_M_MAXE] < 0.04);
 }
 
@@ -329,7 +337,7 @@ static void test_per_run_signals_and_sensor(void)
     sim_run(plant[0], ctrl[0], &load, 1e-4, 7, rows, &done);
     ref_metrics(rows, NS, 0.0, mr);
     for (c = 0; c < EHA_NMETRIC; ++c)
-        if (c != EHA_M_STEPS && c != EHA_M_REJ) CHECK_CLOSE(metrics[0][c], mr[c], 1e-12);
+        if (c != EHA_M_STEPS && c != EHA_M_REJ && c != EHA_M_PMAX) CHECK_CLOSE(metrics[0][c], mr[c], 1e-12);
     /* a seed beyond 2^53 arrives exactly: 2^63 + 7 as (2^31, 7) */
     itae7 = metrics[0][EHA_M_ITAE];
     sens[0][2] = 2147483648.0;

@@ -97,6 +97,7 @@ _sig("eha_sim_set_state", _i, _vp, _dp, _i)
 _sig("eha_sim_stats", _i, _vp, C.POINTER(_l))
 _sig("eha_sim_failure", _i, _vp, _dp, _dp, _i)
 _sig("eha_sim_time", _d, _vp)
+_sig("eha_sim_peak_pressure", _d, _vp)
 _sig("eha_sizeof", _l, _i)
 
 def status_name(rc: int) -> str:

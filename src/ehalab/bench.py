@@ -446,8 +446,9 @@ def _f(x) -> float | None:
 
 
 def _energy(nom) -> float | None:
-    """Nominal hydraulic energy [J]: the pump's int q (p1 - p2) dt, or, on a circuit
-    without a pump, what its supply delivers (``energy_pump``: int Q_s p_s dt)."""
+    """Nominal hydraulic energy [J]: the pump's int q (p_a - p_b) dt, or, on a circuit
+    without a pump, what its supply delivers (``energy_pump``: int Q_s p_s dt); both
+    exact, the solver's quadrature states (the C batch runner's metrics)."""
     if not len(nom):
         return None
     e = _f(nom["hydraulic_energy"].iloc[0])
@@ -473,7 +474,7 @@ def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False
     dict
         ``{"cases": {case: {"rows": [...ranked..., ...n/a...]}}}``; each ranked
         row holds ``controller, rank, failures, runs, nominal_steady_error,
-        nominal_rmse, nominal_tv_u, nominal_energy, nominal_saturated,
+        nominal_rmse, nominal_tv_u, nominal_energy, nominal_peak_pressure, nominal_saturated,
         worst_variant, worst_steady_error, mc_p50, mc_p95, p95_all, variants``
         (SI); each case its ``circuit``, ``nominal_model``, ``variants`` and
         ``mc_dists``.
@@ -511,6 +512,7 @@ def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False
                 "nominal_rmse": _f(nom["rmse"].iloc[0]) if len(nom) else None,
                 "nominal_tv_u": _f(nom["total_variation_u"].iloc[0]) if len(nom) else None,
                 "nominal_energy": _energy(nom),
+                "nominal_peak_pressure": _f(nom["max_pressure"].iloc[0]) if len(nom) else None,
                 "nominal_saturated": _f(nom["saturated_fraction"].iloc[0]) if len(nom) else None,
                 "worst_variant": worst[1], "worst_steady_error": worst[0],
                 "det_rmse_max": _f(det["rmse"].max()) if len(det) else None,

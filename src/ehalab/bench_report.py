@@ -49,6 +49,8 @@ COLUMNS = [
     ("p95 all [mm]", lambda r: _mm(r["p95_all"])),
     ("TV(u) [u]", lambda r: _num(r["nominal_tv_u"], ".4g")),
     ("E_hyd [J]", lambda r: _num(r["nominal_energy"], ".3g")),
+    ("p_peak [bar]", lambda r: _num(None if r.get("nominal_peak_pressure") is None
+                                    else 1e-5 * r["nominal_peak_pressure"], ".3g")),
     ("saturated [%]", lambda r: _num(None if r["nominal_saturated"] is None
                                      else 100 * r["nominal_saturated"], ".2g")),
 ]

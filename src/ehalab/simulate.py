@@ -182,12 +182,17 @@ class Result:
         Controller label.
     stats : dict
         Solver statistics (steps, rejected, rhs_evals, jac_evals, stiff_hits).
+    peak_pressure : float
+        The largest line pressure p1, p2 (gauge) [Pa] over the run: the in-loop
+        extremum over every accepted solver step, not only the samples (NaN for
+        a plant FMU).
     """
 
     data: dict[str, np.ndarray]
     scenario: Scenario
     controller: str
     stats: dict[str, int] = field(default_factory=dict)
+    peak_pressure: float = math.nan
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.data[key]
@@ -286,9 +291,15 @@ class Result:
         # the hydraulic energy needs pressures and pump flow (a third-party plant FMU
         # may not provide them: those columns are NaN, and the energy is left out)
         hyd = all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump"))
-        return metrics.summary(d["t"], d["x_ref"], d["x"], d["u"], t_start=t_start,
-                               p1=d["p1"] if hyd else None, p2=d["p2"] if hyd else None,
-                               q_pump=d["q_pump"] if hyd else None)
+        out = metrics.summary(d["t"], d["x_ref"], d["x"], d["u"], t_start=t_start,
+                              p1=d["p1"] if hyd else None, p2=d["p2"] if hyd else None,
+                              q_pump=d["q_pump"] if hyd else None)
+        if hyd and "energy_pump" in d and np.all(np.isfinite(d["energy_pump"])):
+            # exact: the solver's quadrature of q (p_a - p_b) over the window, not the
+            # trapezoid of the samples (which aliases on fast reversals)
+            win = d["energy_pump"][metrics._window_mask(np.asarray(d["t"]), t_start)]
+            out["hydraulic_energy"] = float(win[-1] - win[0])
+        return out
 
     def summary(self):
         """The summary that fits the scenario, with units (:mod:`ehalab.summary`):
@@ -467,6 +478,27 @@ class Plant:
         y = np.zeros(self.model.n_dyn)
         rc = _core.lib.eha_sim_failure(self._sim, C.byref(t), _core.dptr(y), self.model.n_dyn)
         return rc, t.value, y
+
+    def peak_pressure(self) -> float:
+        """The largest line pressure (p1, p2, gauge) so far [Pa], over every
+        recorded sample and every accepted solver step between them."""
+        return float(_core.lib.eha_sim_peak_pressure(self._sim))
+
+    def result(self, out: np.ndarray, n: int, label: str) -> Result:
+        """The first ``n`` rows of ``out`` as a :class:`Result` with this plant's
+        statistics and in-loop peak pressure.
+
+        Parameters
+        ----------
+        out : ndarray
+            The rows recorded.
+        n : int
+            How many of them are done.
+        label : str
+            Controller label.
+        """
+        return Result(_columns(out, n, self.columns), self.scenario, label, self.stats(),
+                      self.peak_pressure())
 
     def _raise(self, rc: int, partial: Result | None = None) -> None:
         frc, t, y = self.failure()
@@ -769,7 +801,7 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
 
         ctrl = Builtin(controller, sc)  # validates the gains (key, value, limit)
         rc, done = _run_chunked(pl, ctrl, n, out)
-        res = Result(_columns(out, done, pl.columns), sc, controller, pl.stats())
+        res = pl.result(out, done, controller)
         if rc:
             pl._raise(rc, res)
         _warn_stiff(sc, res.stats)
@@ -792,11 +824,11 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
             if j + 1 < n:
                 pl.advance(u)
     except SimulationError as exc:
-        exc.partial = Result(_columns(out, done, pl.columns), sc, label, pl.stats())
+        exc.partial = pl.result(out, done, label)
         raise
     except KeyboardInterrupt:
-        interrupted(Result(_columns(out, done, pl.columns), sc, label, pl.stats()))
-    res = Result(_columns(out, n, pl.columns), sc, label, pl.stats())
+        interrupted(pl.result(out, done, label))
+    res = pl.result(out, n, label)
     _warn_stiff(sc, res.stats)
     return res
 
@@ -850,8 +882,7 @@ def _run_chunked(pl: Plant, ctrl, n: int, out: np.ndarray) -> tuple[int, int]:
         except BaseException as exc:
             st["stop"] = True
             if isinstance(exc, KeyboardInterrupt):
-                interrupted(Result(_columns(out, st["j"], pl.columns), pl.scenario, ctrl.name,
-                                   pl.stats()))
+                interrupted(pl.result(out, st["j"], ctrl.name))
             raise
     if st["exc"] is not None:  # pragma: no cover
         raise st["exc"]

@@ -14,8 +14,9 @@
   tracking error against a reference nobody follows means nothing);
 - anything else: IAE, RMSE and max ``|e|`` over the run.
 
-Every kind adds the control effort (total variation of u) and the pump's
-hydraulic energy where the run has it.
+Every kind adds the control effort (total variation of u), the pump's
+hydraulic energy where the run has it (exact: the solver's quadrature) and the
+peak line pressure (the in-loop extremum over every solver step).
 """
 
 from __future__ import annotations
@@ -194,7 +195,15 @@ def summarize(res) -> Summary:
     d = res.data
     if kind != "openloop":
         s.add("total_variation_u", metrics.total_variation(d["u"]), "rad/s", "TV(u)", RPM, "rpm")
-    if all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump")):
+    hyd = all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump"))
+    if hyd and "energy_pump" in d and np.all(np.isfinite(d["energy_pump"])):
+        # exact: the solver's quadrature of q (p_a - p_b), not a trapezoid of the samples
+        s.add("hydraulic_energy", float(d["energy_pump"][-1] - d["energy_pump"][0]), "J",
+              "pump energy")
+    elif hyd:
         s.add("hydraulic_energy", metrics.hydraulic_energy(d["t"], d["q_pump"], d["p1"], d["p2"]),
-              "J", "pump energy")
+              "J", "pump energy (sampled)")
+    peak = getattr(res, "peak_pressure", math.nan)
+    if math.isfinite(peak):
+        s.add("peak_pressure", peak, "Pa", "peak pressure", 1e-5, "bar")
     return s

@@ -13,8 +13,10 @@ extern "C" {
 #endif
 
 /* Scalar metrics of one run, X(ID, name, unit, description). Every integral
- * is the trapezoidal rule over the control samples with t >= t_start, exactly
- * as ehalab.metrics (e = x_ref - x, true position). */
+ * of the tracking error is the trapezoidal rule over the control samples with
+ * t >= t_start, exactly as ehalab.metrics (e = x_ref - x, true position); the
+ * energies are the solver's quadratures (exact between samples) and the peak
+ * pressure the extremum over the solver's accepted steps. */
 #define EHA_BATCH_METRICS(X) \
     X(IAE,   "iae",               "m*s",      "integral of |e|") \
     X(ISE,   "ise",               "m**2*s",   "integral of e^2") \
@@ -23,10 +25,11 @@ extern "C" {
     X(MAXE,  "max_abs_error",     "m",        "max |e| over the window") \
     X(TV,    "total_variation_u", "rad/s",    "sum |u[k+1] - u[k]| over the window") \
     X(U2,    "integral_u2",       "rad**2/s", "integral of u^2") \
-    X(HYD,   "hydraulic_energy",  "J",        "integral of q_pump (p1 - p2), trapezoid over the samples") \
-    X(EPUMP, "energy_pump",       "J",        "same integral from the solver's quadrature state (exact between samples)") \
+    X(HYD,   "hydraulic_energy",  "J",        "integral of q_pump (p_a - p_b) over the window, exact: the pump's quadrature state") \
+    X(EPUMP, "energy_pump",       "J",        "the source's energy over the window from the solver's quadrature state (the pump's; a circuit without one: its supply's)") \
+    X(HYDS,  "hydraulic_energy_sampled", "J", "integral of q_pump (p1 - p2), trapezoid over the samples (aliased: for comparison with measured data only)") \
     X(EFIN,  "final_error",       "m",        "e at the last sample") \
-    X(PMAX,  "max_pressure",      "Pa",       "largest chamber pressure (gauge) over the window") \
+    X(PMAX,  "max_pressure",      "Pa",       "largest line pressure p1, p2 (gauge) over the window: the in-loop extremum over every accepted solver step") \
     X(STEPS, "solver_steps",      "",         "accepted integrator steps over the whole run") \
     X(REJ,   "solver_rejected",   "",         "rejected integrator steps over the whole run") \
     X(SATF,  "saturated_fraction", "",        "fraction of the window's samples with the command at +-u_max")

@@ -105,6 +105,10 @@ int eha_model_output_info(const eha_model *m, int i, const char **name, const ch
                           const char **doc);
 /* index of the output column called name, -1 if none */
 int eha_model_output_index(const eha_model *m, const char *name);
+/* the state that output column col copies (a volume's pressure, a mass's
+ * position: the output has the name of one of its component's states), -1
+ * if none */
+int eha_model_output_state(const eha_model *m, int col);
 /* index of the parameter with this key, -1 if none */
 int eha_model_param_index(const eha_model *m, const char *key);
 

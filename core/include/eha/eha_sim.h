@@ -55,6 +55,9 @@ typedef struct eha_sim {
      * in component order (eha_model_outputs_raw) */
     int ms_out[EHA_NMS];
     int n_extra, extra_out[EHA_MAXOUT];
+    /* the largest line pressure (p1, p2) so far [Pa]: recorded samples and
+     * every accepted solver step between them (eha_solver watch) */
+    double peak;
     /* failure report */
     int status;
     double fail_t;
@@ -80,6 +83,14 @@ int eha_sim_apply(eha_sim *s, double u);
  * without advancing past it) into out[n_samples][eha_sim_column_count]; *n_done rows
  * written even on failure. */
 int eha_sim_run(eha_sim *s, eha_ctrl *c, long n_samples, double *out, long *n_done);
+
+/* the largest line pressure (p1, p2, gauge) over every recorded sample and
+ * every accepted solver step so far [Pa] (-HUGE_VAL before the first row) */
+double eha_sim_peak_pressure(const eha_sim *s);
+/* the largest p1, p2 over the accepted solver steps since the last call
+ * (-HUGE_VAL if none), and restart that maximum: the batch runner's
+ * in-loop extremum between samples */
+double eha_sim_take_step_peak(eha_sim *s);
 
 /* accessors for front ends that do not mirror the structs */
 enum eha_sizeof_kind { EHA_SIZEOF_MODEL = 0, EHA_SIZEOF_SOLVER, EHA_SIZEOF_SIGNAL, EHA_SIZEOF_CTRL, EHA_SIZEOF_SIM, EHA_SIZEOF_MEAS };

@@ -39,6 +39,13 @@ typedef struct eha_solver {
     double fail_y[EHA_MAXSTATE];  /* the dynamic states (n_fail of them) */
     int n_fail;
     int fail_status;
+    /* watched states (at most 2, e.g. the two line pressures; eha_sim sets
+     * them): watch_max is their running maximum over every accepted step,
+     * the exact in-loop extremum to the solver's accuracy rather than that
+     * of the output samples. Reading it never changes the integration. */
+    int n_watch;
+    int watch[2];
+    double watch_max;
 } eha_solver;
 
 int eha_solver_init(eha_solver *s, int method, double h, double rtol);
