@@ -96,6 +96,9 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[2] = y[c->q0];
 }
 
+static const eha_energy_desc energy[] = {
+    {"gas", EHA_EN_STORED, 0, "int p Q_in dt: oil pushed into it against its pressure (gas compression and its port's oil)"}};
+
 const eha_comp_class eha_comp_accumulator = {
     .name = "accumulator",
     .doc = "gas-charged accumulator (polytropic gas, pre-charge), the circuit's low-pressure reference",
@@ -107,4 +110,5 @@ const eha_comp_class eha_comp_accumulator = {
     .defines = 1, .is_reference = 1,
     .setup = setup, .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_node_power,
 };

@@ -49,4 +49,5 @@ const eha_comp_class eha_comp_check_valve = {
     .quads = eha_check_valve_quads, .n_quads = 1,
     .outputs = eha_check_valve_outputs, .n_outputs = 2,
     .flows = eha_check_valve_flows, .output = eha_flow_output, .jacobian = eha_check_valve_jacobian,
+    .energy = eha_throttling_energy, .n_energy = 1, .power = eha_pass_power,
 };

@@ -52,6 +52,67 @@ int eha_cylinder_setup(eha_inst *c, int *bad, int double_rod)
 
 static int setup(eha_inst *c, int *bad) { return eha_cylinder_setup(c, bad, 0); }
 
+/* regularised Coulomb/Stribeck friction force [N] at velocity v */
+static inline double coulomb(const double *q, double v)
+{
+    double fc = q[EHA_CYL_COULOMB], fs = q[EHA_CYL_STATIC] > 0.0 ? q[EHA_CYL_STATIC] : fc;
+    if (fc > 0.0 || fs > 0.0) {
+        double vr = v / q[EHA_CYL_STRIBECK_V];
+        return (fc + (fs - fc) * exp(-vr * vr)) * tanh(v / q[EHA_CYL_FR_VTH]);
+    }
+    return 0.0;
+}
+
+/* end stops: spring-damper force [N] (+ along + x) while penetrating, never pulling */
+static inline double end_stop(const double *q, double x, double v)
+{
+    double fst = 0.0;
+    if (x < 0.0) {
+        fst = -q[EHA_CYL_STOP_K] * x - q[EHA_CYL_STOP_D] * v;
+        if (fst < 0.0) fst = 0.0;
+    } else if (x > q[EHA_CYL_STROKE]) {
+        fst = -q[EHA_CYL_STOP_K] * (x - q[EHA_CYL_STROKE]) - q[EHA_CYL_STOP_D] * v;
+        if (fst > 0.0) fst = 0.0;
+    }
+    return fst;
+}
+
+/* the end stops' penetration [m] (>= 0) */
+static inline double penetration(const double *q, double x)
+{
+    return x < 0.0 ? -x : (x > q[EHA_CYL_STROKE] ? x - q[EHA_CYL_STROKE] : 0.0);
+}
+
+/* the energy ledger of both cylinders (docs/energy.md): leakage, friction by
+ * mechanism, the end stops' damping and their spring */
+const eha_energy_desc eha_cylinder_energy[EHA_CYL_NEN] = {
+    {"leakage", EHA_EN_LOSS, 0, "internal leakage Q_li (p_a - p_b)"},
+    {"viscous_friction", EHA_EN_LOSS, 0, "c v^2"},
+    {"coulomb_friction", EHA_EN_LOSS, 0, "F_coulomb/Stribeck(v) v"},
+    {"end_stop", EHA_EN_LOSS, 0, "end-stop damping: -F_stop v - d/dt (k delta^2 / 2)"},
+    {"end_stop_spring", EHA_EN_STORED, 1, "k delta^2 / 2, delta the penetration"},
+};
+
+void eha_cylinder_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    const double *q = c->p;
+    int r = c->node[2];
+    double x = e->x[r], v = e->v[r], d = penetration(q, x);
+    (void)y;
+    pw[0] = dy[c->q0] * (e->p[c->node[0]] - e->p[c->node[1]]);
+    pw[1] = q[EHA_CYL_VISC] * e->visc_ratio * v * v;
+    pw[2] = coulomb(q, v) * v;
+    /* d/dt (k d^2 / 2) = k d dd/dt, dd/dt = -v below 0, v above the stroke */
+    pw[3] = -end_stop(q, x, v) * v - q[EHA_CYL_STOP_K] * d * (x < 0.0 ? -v : v);
+}
+
+void eha_cylinder_stored(const eha_inst *c, const eha_eval *e, const double *y, double *en)
+{
+    double d = penetration(c->p, e->x[c->node[2]]);
+    (void)y;
+    en[4] = 0.5 * c->p[EHA_CYL_STOP_K] * d * d;
+}
+
 /* chambers, leakage, friction and end stops; a_a, a_b the effective areas */
 int eha_cylinder_flows(const eha_inst *c, eha_eval *e, double *dy)
 {
@@ -60,31 +121,19 @@ int eha_cylinder_flows(const eha_inst *c, eha_eval *e, double *dy)
     double ap = c->d[EHA_CYL_AP], ar = c->d[EHA_CYL_AR];
     double x = e->x[r], v = e->v[r], pa = e->p[a], pb = e->p[b];
     double va = q[EHA_CYL_DEAD_A] + ap * x, vb = q[EHA_CYL_DEAD_B] + ar * (q[EHA_CYL_STROKE] - x);
-    double qli, fc, fs, ffr, fst = 0.0;
+    double qli, ffr, fst;
     if (!(va > 0.0) || !(vb > 0.0)) return EHA_ERR_STATE;
     e->vol[a] += va;
     e->vol[b] += vb;
     e->qd[a] -= ap * v;
     e->qd[b] += ar * v;
-    qli = (pa - pb) / q[EHA_CYL_LEAK_R];
+    qli = (pa - pb) / (q[EHA_CYL_LEAK_R] * e->visc_ratio); /* laminar: 1 / viscosity */
     e->q[a] -= qli;
     e->q[b] += qli;
-    /* friction: viscous + regularised Coulomb/Stribeck */
-    fc = q[EHA_CYL_COULOMB];
-    fs = q[EHA_CYL_STATIC] > 0.0 ? q[EHA_CYL_STATIC] : fc;
-    ffr = q[EHA_CYL_VISC] * v;
-    if (fc > 0.0 || fs > 0.0) {
-        double vr = v / q[EHA_CYL_STRIBECK_V];
-        ffr += (fc + (fs - fc) * exp(-vr * vr)) * tanh(v / q[EHA_CYL_FR_VTH]);
-    }
-    /* end stops: spring-damper while penetrating, never pulling */
-    if (x < 0.0) {
-        fst = -q[EHA_CYL_STOP_K] * x - q[EHA_CYL_STOP_D] * v;
-        if (fst < 0.0) fst = 0.0;
-    } else if (x > q[EHA_CYL_STROKE]) {
-        fst = -q[EHA_CYL_STOP_K] * (x - q[EHA_CYL_STROKE]) - q[EHA_CYL_STOP_D] * v;
-        if (fst > 0.0) fst = 0.0;
-    }
+    /* friction: viscous (with the oil's viscosity) + regularised Coulomb/Stribeck */
+    ffr = q[EHA_CYL_VISC] * e->visc_ratio * v;
+    if (q[EHA_CYL_COULOMB] > 0.0 || q[EHA_CYL_STATIC] > 0.0) ffr += coulomb(q, v);
+    fst = end_stop(q, x, v);
     e->f[r] += ap * pa - ar * pb - ffr + fst;
     dy[c->q0] = qli;
     return EHA_OK;
@@ -105,9 +154,9 @@ void eha_cylinder_jacobian(const eha_inst *c, const eha_eval *e, const double *y
     int ka = eha_jac_col(J, a), kb = eha_jac_col(J, b), kx = eha_jac_col(J, r);
     int kv = kx >= 0 && kx + 1 < J->nd ? kx + 1 : -1;
     double ap = c->d[EHA_CYL_AP], ar = c->d[EHA_CYL_AR], x = e->x[r], v = e->v[r];
-    double gl = 1.0 / q[EHA_CYL_LEAK_R], fc = q[EHA_CYL_COULOMB];
+    double gl = 1.0 / (q[EHA_CYL_LEAK_R] * e->visc_ratio), fc = q[EHA_CYL_COULOMB];
     double fs = q[EHA_CYL_STATIC] > 0.0 ? q[EHA_CYL_STATIC] : fc;
-    double dfdx = 0.0, dfdv = -q[EHA_CYL_VISC];
+    double dfdx = 0.0, dfdv = -q[EHA_CYL_VISC] * e->visc_ratio;
     (void)y;
     if (fc > 0.0 || fs > 0.0) {
         double vs = q[EHA_CYL_STRIBECK_V], vth = q[EHA_CYL_FR_VTH], vr = v / vs;
@@ -189,4 +238,6 @@ const eha_comp_class eha_comp_cylinder = {
     .outputs = outputs, .n_outputs = 4,
     .setup = setup, .flows = flows, .init = eha_cylinder_init, .check = eha_cylinder_check,
     .output = eha_cylinder_output, .jacobian = eha_cylinder_jacobian,
+    .energy = eha_cylinder_energy, .n_energy = EHA_CYL_NEN,
+    .power = eha_cylinder_power, .stored = eha_cylinder_stored,
 };

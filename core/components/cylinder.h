@@ -12,6 +12,11 @@ enum {
 /* derived constants: effective areas of chambers a and b, positions where a chamber volume vanishes */
 enum { EHA_CYL_AP, EHA_CYL_AR, EHA_CYL_XMIN, EHA_CYL_XMAX };
 
+/* the energy ledger both cylinders declare (cylinder.c) */
+#define EHA_CYL_NEN 5
+extern const eha_energy_desc eha_cylinder_energy[EHA_CYL_NEN];
+void eha_cylinder_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw);
+void eha_cylinder_stored(const eha_inst *c, const eha_eval *e, const double *y, double *en);
 /* the parameter table both cylinders use */
 extern const eha_param_desc eha_cylinder_param_table[EHA_CYL_NP];
 int eha_cylinder_setup(eha_inst *c, int *bad, int double_rod);

@@ -32,4 +32,6 @@ const eha_comp_class eha_comp_double_rod = {
     .outputs = outputs, .n_outputs = 4,
     .setup = setup, .flows = flows, .init = eha_cylinder_init, .check = eha_cylinder_check,
     .output = eha_cylinder_output, .jacobian = eha_cylinder_jacobian,
+    .energy = eha_cylinder_energy, .n_energy = EHA_CYL_NEN,
+    .power = eha_cylinder_power, .stored = eha_cylinder_stored,
 };

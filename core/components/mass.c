@@ -66,6 +66,22 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[2] = dy[c->s0 + 1];
 }
 
+static const eha_energy_desc energy[] = {
+    {"load", EHA_EN_DELIVERED, 0, "F_ext v: work done on the external load"},
+    {"kinetic", EHA_EN_STORED, 1, "m v^2 / 2"}};
+
+static void power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    (void)dy;
+    pw[0] = e->s[c->node[1]] * y[c->s0 + 1];
+}
+
+static void stored(const eha_inst *c, const eha_eval *e, const double *y, double *en)
+{
+    (void)e;
+    en[1] = 0.5 * c->p[MASS] * y[c->s0 + 1] * y[c->s0 + 1];
+}
+
 const eha_comp_class eha_comp_mass = {
     .name = "mass",
     .doc = "moving mass with an external force opposing extension",
@@ -76,4 +92,5 @@ const eha_comp_class eha_comp_mass = {
     .defines = 1,
     .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 2, .power = power, .stored = stored,
 };

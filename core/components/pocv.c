@@ -85,4 +85,5 @@ const eha_comp_class eha_comp_pocv = {
     .quads = quads, .n_quads = 1,
     .outputs = outputs, .n_outputs = 2,
     .flows = flows, .output = eha_flow_output, .jacobian = jacobian,
+    .energy = eha_throttling_energy, .n_energy = 1, .power = eha_pass_power_rev,
 };

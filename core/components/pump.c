@@ -68,6 +68,19 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[3] = y[c->q0 + 2];
 }
 
+static const eha_energy_desc energy[] = {
+    {"shaft", EHA_EN_INPUT, 0, "(D / 2 pi) omega (p_a - p_b): the shaft power at the ideal torque D dp / 2 pi"},
+    {"volumetric", EHA_EN_LOSS, 0, "((D / 2 pi) omega - Q) (p_a - p_b): slip and leakage (negative while motoring: the constant eta_v law)"}};
+
+static void power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    double dp = e->p[c->node[0]] - e->p[c->node[1]];
+    double qi = c->p[DISP] / (2.0 * 3.14159265358979323846) * e->s[c->node[2]];
+    (void)y;
+    pw[0] = qi * dp;
+    pw[1] = (qi - dy[c->q0]) * dp;
+}
+
 const eha_comp_class eha_comp_pump = {
     .name = "pump",
     .doc = "fixed-displacement bidirectional pump with volumetric efficiency and laminar leakage",
@@ -76,4 +89,5 @@ const eha_comp_class eha_comp_pump = {
     .quads = quads, .n_quads = 3,
     .outputs = outputs, .n_outputs = 4,
     .setup = setup, .flows = flows, .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 2, .power = power,
 };

@@ -20,6 +20,8 @@ extern const eha_var_desc eha_check_valve_quads[], eha_check_valve_outputs[];
 int eha_check_valve_flows(const eha_inst *c, eha_eval *e, const double *y, double *dy);
 void eha_check_valve_jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J);
 
+static const eha_energy_desc energy[] = {{"relief", EHA_EN_LOSS, 0, "Q dp across the relief valve"}};
+
 const eha_comp_class eha_comp_relief = {
     .name = "relief",
     .doc = "pressure relief valve (behind a springless check valve)",
@@ -28,4 +30,5 @@ const eha_comp_class eha_comp_relief = {
     .quads = eha_check_valve_quads, .n_quads = 1,
     .outputs = eha_check_valve_outputs, .n_outputs = 2,
     .flows = eha_check_valve_flows, .output = eha_flow_output, .jacobian = eha_check_valve_jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_pass_power,
 };

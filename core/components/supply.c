@@ -41,6 +41,9 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[2] = y[c->q0 + 1];
 }
 
+static const eha_energy_desc energy[] = {
+    {"supply", EHA_EN_INPUT, 0, "p_s Q_s: hydraulic power the supply delivers (gauge)"}};
+
 const eha_comp_class eha_comp_supply = {
     .name = "supply",
     .doc = "constant-pressure supply",
@@ -50,4 +53,5 @@ const eha_comp_class eha_comp_supply = {
     .outputs = outputs, .n_outputs = 3,
     .defines = 1,
     .potential = eha_potential_param, .rates = rates, .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_boundary_power,
 };

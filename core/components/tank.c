@@ -25,6 +25,9 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
     return EHA_OK;
 }
 
+static const eha_energy_desc energy[] = {
+    {"reservoir", EHA_EN_INPUT, 0, "-p_t Q_in: what the reservoir gives the circuit (0 at gauge 0)"}};
+
 const eha_comp_class eha_comp_tank = {
     .name = "tank",
     .doc = "reservoir at a fixed pressure",
@@ -32,4 +35,5 @@ const eha_comp_class eha_comp_tank = {
     .ports = ports, .n_ports = 1,
     .defines = 1, .is_reference = 1,
     .setup = setup, .potential = eha_potential_param, .init = init,
+    .energy = energy, .n_energy = 1, .power = eha_boundary_power,
 };

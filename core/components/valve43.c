@@ -125,6 +125,18 @@ static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
     return EHA_OK;
 }
 
+static const eha_energy_desc energy[] = {
+    {"throttling", EHA_EN_LOSS, 0, "sum over the lands of Q dp: p_P Q_P - p_A Q_A - p_B Q_B - p_T Q_T"}};
+
+/* the flows into A and B and in at P (flows' scratch), out at T by the mass balance */
+static void power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    const double *r = e->scr[c->idx];
+    (void)y; (void)dy;
+    pw[0] = e->p[c->node[0]] * r[2] - e->p[c->node[2]] * r[0] - e->p[c->node[3]] * r[1]
+            - e->p[c->node[1]] * (r[2] - r[0] - r[1]);
+}
+
 const eha_comp_class eha_comp_valve43 = {
     .name = "valve43",
     .doc = "4/3 proportional valve (critically centred, datasheet parameters, 2nd-order spool)",
@@ -133,4 +145,5 @@ const eha_comp_class eha_comp_valve43 = {
     .states = states, .n_states = 2,
     .outputs = outputs, .n_outputs = 4,
     .setup = setup, .flows = flows, .init = init, .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = power,
 };

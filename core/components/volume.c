@@ -126,6 +126,9 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[1] = y[c->q0];
 }
 
+static const eha_energy_desc energy[] = {
+    {"compression", EHA_EN_STORED, 0, "int p (Q_in - dV/dt) dt: work compressing the oil (V p^2 / (2 beta) at a fixed volume and constant beta)"}};
+
 const eha_comp_class eha_comp_volume = {
     .name = "volume",
     .doc = "hydraulic volume node: pressure state of a line or chamber node",
@@ -137,4 +140,5 @@ const eha_comp_class eha_comp_volume = {
     .defines = 1,
     .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_node_power,
 };

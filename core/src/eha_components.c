@@ -60,6 +60,35 @@ void eha_potential_param(const eha_inst *c, eha_eval *e, const double *y)
     e->p[c->node[0]] = c->p[0];
 }
 
+const eha_energy_desc eha_throttling_energy[1] = {
+    {"throttling", EHA_EN_LOSS, 0, "Q dp across the valve"}};
+
+void eha_pass_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    (void)y;
+    pw[0] = dy[c->q0] * (e->p[c->node[0]] - e->p[c->node[1]]);
+}
+
+void eha_pass_power_rev(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    (void)y;
+    pw[0] = dy[c->q0] * (e->p[c->node[1]] - e->p[c->node[0]]);
+}
+
+void eha_node_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    int n = c->node[0];
+    (void)y; (void)dy;
+    pw[0] = e->p[n] * (e->q[n] + e->qd[n]);
+}
+
+void eha_boundary_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    int n = c->node[0];
+    (void)y; (void)dy;
+    pw[0] = -e->p[n] * (e->q[n] + e->qd[n]);
+}
+
 void eha_flow_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)
 {
     (void)e;

@@ -130,6 +130,9 @@ static int param_key(const eha_inst *c, const eha_param_desc *d, char *key)
     return join(key, "", 0, d->key);
 }
 
+/* the table entry of every ledger slot (eha_model_state_info) */
+static const eha_var_desc ledger_desc = {"energy", "J", 1.0, "energy-ledger entry (docs/energy.md)"};
+
 /* ------------------------------------------------------------- compile */
 typedef struct pending_key { int comp, k; char key[EHA_NAMELEN]; } pending_key;
 typedef struct pending_alias { char col[EHA_NAMELEN]; int comp, k; } pending_alias;
@@ -251,7 +254,26 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
             ++ns; ++nq;
         }
     }
-    m->n_state = ns;
+    m->n_state = m->n_base = ns;
+    /* the energy ledger's slots: after the quadratures, counted in n_state
+     * only while the ledger is on (eha_model_set_energy) */
+    m->n_ledger = 0;
+    m->ledger = m->thermal = 0;
+    for (i = 0; i < m->n_comp; ++i) {
+        eha_inst *c = &m->comp[i];
+        const eha_comp_class *cl = eha_comp_get(c->cls);
+        c->e0 = ns;
+        for (k = 0; k < cl->n_energy; ++k) {
+            if (ns >= EHA_MAXSTATE) return err_at(err, en, EHA_ERR_USAGE, "more than %d states", EHA_MAXSTATE);
+            m->state_desc[ns] = &ledger_desc;
+            m->nominal[ns] = 1.0;
+            if (join(m->state_name[ns], c->name, '_', cl->energy[k].name) != 0)
+                return err_at(err, en, EHA_ERR_USAGE, "component %s: name too long", c->name);
+            m->ledger_comp[m->n_ledger] = (unsigned char)i;
+            m->ledger_k[m->n_ledger++] = (unsigned char)k;
+            ++ns;
+        }
+    }
     /* node -> state holding its potential: a definer's first state */
     for (i = 0; i < m->n_node; ++i) {
         m->node_state[i] = -1;
@@ -334,9 +356,11 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
         }
         if (pass == 1) m->n_flowop = m->n_op; /* the flows end here */
     }
+    m->n_enop = 0;
     for (i = 0; i < m->n_comp; ++i) {
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
         m->cls[i] = cl;
+        if (cl->power) m->en_comp[m->n_enop++] = (unsigned char)i;
         if (cl->check) m->check_comp[m->n_check++] = (unsigned char)i;
         if (cl->output) {
             m->outop[m->n_output].fn = cl->output;
@@ -496,6 +520,7 @@ int eha_model_set_params(eha_model *m, const double *p, int n, int *bad)
     }
     memcpy(m->p, p, sizeof(double) * (size_t)n);
     m->n_active = 0;
+    m->visc_ratio = m->beta_ratio = 1.0;
     for (i = 0; i < m->n_comp; ++i) {
         eha_inst *c = &m->comp[i];
         const eha_comp_class *cl = eha_comp_get(c->cls);
@@ -535,6 +560,7 @@ int eha_model_count(const eha_model *m, int kind)
     case EHA_COUNT_COMP: return m->n_comp;
     case EHA_COUNT_NODE: return m->n_node;
     case EHA_COUNT_INPUT: return EHA_NINPUT;
+    case EHA_COUNT_LEDGER: return m->n_ledger;
     default: return -1;
     }
 }
@@ -614,6 +640,23 @@ static inline int all_finite(const double *x, int n)
     return acc == 0.0;
 }
 
+/* the energy ledger's powers: the derivatives of its slots (0 for the state
+ * functions) from the evaluated circuit */
+static void ledger_powers(const eha_model *m, const eha_eval *e, const double *y, double *dy)
+{
+    int i, k;
+    double pw[EHA_MAXENERGY];
+    for (i = m->n_base; i < m->n_state; ++i) dy[i] = 0.0;
+    for (i = 0; i < m->n_enop; ++i) {
+        const eha_inst *c = &m->comp[m->en_comp[i]];
+        const eha_comp_class *cl = m->cls[c->idx];
+        for (k = 0; k < cl->n_energy; ++k) pw[k] = 0.0;
+        cl->power(c, e, y, dy, pw);
+        for (k = 0; k < cl->n_energy; ++k)
+            if (!cl->energy[k].state) dy[c->e0 + k] = pw[k];
+    }
+}
+
 /* the circuit at (t, y, in) through its first nop calls of the flows+rates
  * list (n_op: all; n_flowop: the node sums only) */
 static inline int eval_n(const eha_model *m, eha_eval *e, double t, const double *y, const double *in,
@@ -622,6 +665,8 @@ static inline int eval_n(const eha_model *m, eha_eval *e, double t, const double
     int i, rc;
     e->t = t;
     e->node_state = m->node_state;
+    e->visc_ratio = m->visc_ratio;
+    e->beta_ratio = m->beta_ratio;
     clear_sums(e, m->n_node);
     e->s[0] = in[EHA_IN_U];
     e->s[1] = in[EHA_IN_F];
@@ -630,6 +675,7 @@ static inline int eval_n(const eha_model *m, eha_eval *e, double t, const double
         const struct eha_op *o = &m->op[i];
         if ((rc = o->fn((const eha_inst *)((const char *)m->comp + o->comp), e, y, dy)) != EHA_OK) return rc;
     }
+    if (m->ledger && nop == m->n_op) ledger_powers(m, e, y, dy);
     return EHA_OK;
 }
 
@@ -737,6 +783,8 @@ int eha_model_initial_state(const eha_model *m, double t0, const double *in, dou
     if (!m || !in || !y) return EHA_ERR_NULL;
     if (!m->ready) return EHA_ERR_USAGE;
     memset(&e, 0, sizeof e);
+    e.visc_ratio = m->visc_ratio;
+    e.beta_ratio = m->beta_ratio;
     e.t = t0;
     e.node_state = m->node_state;
     e.s[0] = in[EHA_IN_U];
@@ -752,6 +800,63 @@ int eha_model_initial_state(const eha_model *m, double t0, const double *in, dou
             if (cl->potential) cl->potential(&m->comp[i], &e, y);
         }
     }
+    return EHA_OK;
+}
+
+int eha_model_set_energy(eha_model *m, int ledger, int thermal)
+{
+    if (!m) return EHA_ERR_NULL;
+    if ((ledger != 0 && ledger != 1) || (thermal != 0 && thermal != 1) || (thermal && !ledger))
+        return EHA_ERR_USAGE;
+    m->ledger = ledger;
+    m->thermal = thermal;
+    m->n_state = m->n_base + (ledger ? m->n_ledger : 0);
+    return EHA_OK;
+}
+
+int eha_model_ledger_info(const eha_model *m, int i, const char **comp, const char **mech, int *kind,
+                          int *state, const char **doc)
+{
+    const eha_energy_desc *d;
+    if (!m) return EHA_ERR_NULL;
+    if (i < 0 || i >= m->n_ledger) return EHA_ERR_PARAM;
+    d = &eha_comp_get(m->comp[m->ledger_comp[i]].cls)->energy[m->ledger_k[i]];
+    if (comp) *comp = m->comp[m->ledger_comp[i]].name;
+    if (mech) *mech = d->name;
+    if (kind) *kind = d->kind;
+    if (state) *state = d->state;
+    if (doc) *doc = d->doc;
+    return EHA_OK;
+}
+
+int eha_model_ledger_values(const eha_model *m, double t, const double *y, const double *in, double *en)
+{
+    eha_eval e;
+    double dy[EHA_MAXSTATE], st[EHA_MAXENERGY];
+    int i, k, rc;
+    if (!m || !y || !in || !en) return EHA_ERR_NULL;
+    if (!m->ready || !m->ledger) return EHA_ERR_USAGE;
+    if ((rc = eval(m, &e, t, y, in, dy)) != EHA_OK) return rc;
+    for (i = 0; i < m->n_ledger; ++i) en[i] = y[m->n_base + i];
+    for (i = 0; i < m->n_comp; ++i) {
+        const eha_inst *c = &m->comp[i];
+        const eha_comp_class *cl = m->cls[i];
+        if (!cl->stored) continue;
+        for (k = 0; k < cl->n_energy; ++k) st[k] = 0.0;
+        cl->stored(c, &e, y, st);
+        for (k = 0; k < cl->n_energy; ++k)
+            if (cl->energy[k].state) en[c->e0 - m->n_base + k] = st[k];
+    }
+    return EHA_OK;
+}
+
+int eha_model_set_temperature(eha_model *m, double visc_ratio, double beta_ratio)
+{
+    if (!m) return EHA_ERR_NULL;
+    if (!(visc_ratio > 0.0) || !(beta_ratio > 0.0) || !isfinite(visc_ratio) || !isfinite(beta_ratio))
+        return EHA_ERR_PARAM;
+    m->visc_ratio = visc_ratio;
+    m->beta_ratio = beta_ratio;
     return EHA_OK;
 }
 

@@ -32,13 +32,19 @@ static int column_output(const eha_model *m, int col)
     return -1;
 }
 
-int eha_sim_column_count(const eha_model *m)
+/* the columns before the thermal model's T_oil */
+static int base_columns(const eha_model *m)
 {
     int i, n = EHA_NSIMCOL;
-    if (!m) return -1;
     for (i = 0; i < m->n_out; ++i)
         if (!is_sim_name(m->out_name[i])) ++n;
     return n;
+}
+
+int eha_sim_column_count(const eha_model *m)
+{
+    if (!m) return -1;
+    return base_columns(m) + (m->thermal ? 1 : 0);
 }
 
 const char *eha_sim_column_name(const eha_model *m, int col)
@@ -46,6 +52,7 @@ const char *eha_sim_column_name(const eha_model *m, int col)
     int o;
     if (!m || col < 0) return "";
     if (col < EHA_NSIMCOL) return sim_names[col];
+    if (m->thermal && col == base_columns(m)) return "T_oil";
     o = column_output(m, col);
     return o >= 0 ? m->out_name[o] : "";
 }
@@ -109,6 +116,9 @@ int eha_sim_init(eha_sim *s, const eha_model *model, const eha_solver *solver,
     in[EHA_IN_F] = eha_signal_value(load, t0);
     rc = eha_model_initial_state(model, t0, in, s->y);
     s->rng = 0x9E3779B97F4A7C15ULL;
+    s->thermal = 0;
+    s->t_oil = NAN;
+    if (rc == EHA_OK && model->ledger) rc = eha_model_ledger_values(model, t0, s->y, in, s->ledger0);
     return rc;
 }
 
@@ -207,9 +217,108 @@ int eha_sim_record(eha_sim *s, double u, const eha_ctrl_out *co, double *row)
         row[EHA_OUT_U_RAW] = u;
     }
     for (i = 0; i < s->n_extra; ++i) row[EHA_NSIMCOL + i] = out[s->extra_out[i]];
+    if (s->model.thermal) row[EHA_NSIMCOL + s->n_extra] = s->t_oil;
     if (row[EHA_OUT_P1] > s->peak) s->peak = row[EHA_OUT_P1];
     if (row[EHA_OUT_P2] > s->peak) s->peak = row[EHA_OUT_P2];
     if (s->solver.watch_max > s->peak) s->peak = s->solver.watch_max;
+    return EHA_OK;
+}
+
+/* ------------------------------------------------------------------ heat */
+double eha_walther_viscosity(double nu40, double nu100, double T)
+{
+    /* log10 log10 (nu + 0.7) = A - B log10 T, nu in mm^2/s (cSt), T in K */
+    double w1 = log10(log10(nu40 * 1e6 + 0.7)), w2 = log10(log10(nu100 * 1e6 + 0.7));
+    double l1 = log10(313.15), l2 = log10(373.15), b = (w1 - w2) / (l2 - l1), a = w1 + b * l1;
+    return (pow(10.0, pow(10.0, a - b * log10(T))) - 0.7) * 1e-6;
+}
+
+/* the losses' integral so far: the ledger's loss slots [J] */
+static double losses(const eha_sim *s)
+{
+    const eha_model *m = &s->model;
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < m->n_ledger; ++i) {
+        const eha_energy_desc *d = &m->cls[m->ledger_comp[i]]->energy[m->ledger_k[i]];
+        if (d->kind == EHA_EN_LOSS && !d->state) acc += s->y[m->n_base + i];
+    }
+    return acc;
+}
+
+/* viscosity and bulk modulus at the oil temperature, relative to the reference's */
+static int apply_temperature(eha_sim *s)
+{
+    const double *th = s->th;
+    double T = s->t_oil, nu = eha_walther_viscosity(th[EHA_TH_NU40], th[EHA_TH_NU100], T);
+    double nu_ref = eha_walther_viscosity(th[EHA_TH_NU40], th[EHA_TH_NU100], th[EHA_TH_TREF]);
+    return eha_model_set_temperature(&s->model, nu / nu_ref, exp(-th[EHA_TH_KBETA] * (T - th[EHA_TH_TREF])));
+}
+
+/* one control period of the oil node: C dT/dt = P - G (T - T_amb) with the
+ * period's mean loss P, exactly (T held over the period for the plant) */
+static int thermal_step(eha_sim *s)
+{
+    const double *th = s->th;
+    double loss = losses(s), p = (loss - s->loss_prev) / s->ts, T = s->t_oil;
+    double g = th[EHA_TH_G] + (T > th[EHA_TH_TC] ? th[EHA_TH_GC] : 0.0);
+    s->loss_prev = loss;
+    if (g > 0.0) {
+        double tinf = th[EHA_TH_TAMB] + p / g;
+        T = tinf + (T - tinf) * exp(-g * s->ts / th[EHA_TH_C]);
+    } else {
+        T += p * s->ts / th[EHA_TH_C];
+    }
+    if (!isfinite(T) || T <= 0.0) {
+        s->status = EHA_ERR_STATE;
+        s->fail_t = now(s);
+        memcpy(s->fail_y, s->y, sizeof(double) * (size_t)s->model.n_dyn);
+        return EHA_ERR_STATE;
+    }
+    s->t_oil = T;
+    return apply_temperature(s);
+}
+
+int eha_sim_set_thermal(eha_sim *s, const double *th)
+{
+    int i;
+    if (!s) return EHA_ERR_NULL;
+    if (!th) {
+        s->thermal = 0;
+        s->t_oil = NAN;
+        return eha_model_set_temperature(&s->model, 1.0, 1.0);
+    }
+    if (!s->model.thermal || !s->model.ledger) return EHA_ERR_USAGE;
+    for (i = 0; i < EHA_NTHERMAL; ++i)
+        if (!isfinite(th[i])) return EHA_ERR_NONFINITE;
+    if (!(th[EHA_TH_C] > 0.0) || th[EHA_TH_G] < 0.0 || th[EHA_TH_GC] < 0.0 || !(th[EHA_TH_TAMB] > 0.0) ||
+        !(th[EHA_TH_T0] > 0.0) || !(th[EHA_TH_TREF] > 0.0) || !(th[EHA_TH_NU100] > 0.0) ||
+        !(th[EHA_TH_NU40] > th[EHA_TH_NU100]) || th[EHA_TH_KBETA] < 0.0)
+        return EHA_ERR_PARAM;
+    memcpy(s->th, th, sizeof s->th);
+    s->thermal = 1;
+    s->t_oil = th[EHA_TH_T0];
+    s->loss_prev = losses(s);
+    return apply_temperature(s);
+}
+
+double eha_sim_oil_temperature(const eha_sim *s) { return s && s->thermal ? s->t_oil : NAN; }
+
+int eha_sim_ledger(const eha_sim *s, double *en, int n)
+{
+    double in[EHA_NINPUT], t;
+    int i, rc;
+    const eha_model *m;
+    if (!s || !en) return EHA_ERR_NULL;
+    m = &s->model;
+    if (!m->ledger) return EHA_ERR_USAGE;
+    if (n != m->n_ledger) return EHA_ERR_USAGE;
+    t = now(s);
+    in[EHA_IN_U] = s->u_last;
+    in[EHA_IN_F] = eha_signal_value(&s->load, t);
+    if ((rc = eha_model_ledger_values(m, t, s->y, in, en)) != EHA_OK) return rc;
+    for (i = 0; i < n; ++i)
+        if (m->cls[m->ledger_comp[i]]->energy[m->ledger_k[i]].state) en[i] -= s->ledger0[i];
     return EHA_OK;
 }
 
@@ -230,6 +339,7 @@ int eha_sim_apply(eha_sim *s, double u)
     }
     s->u_last = u;
     s->k++;
+    if (s->thermal) return thermal_step(s);
     return EHA_OK;
 }
 
@@ -241,7 +351,7 @@ int eha_sim_run(eha_sim *s, eha_ctrl *c, long n, double *out, long *n_done)
     eha_real u;
     long ncol;
     if (!s || !c || !out || !n_done) return EHA_ERR_NULL;
-    ncol = EHA_NSIMCOL + s->n_extra;
+    ncol = EHA_NSIMCOL + s->n_extra + (s->model.thermal ? 1 : 0);
     *n_done = 0;
     for (j = 0; j < n; ++j) {
         if ((rc = eha_sim_measure(s, &m)) != EHA_OK) goto failed;

@@ -98,6 +98,13 @@ _sig("eha_sim_stats", _i, _vp, C.POINTER(_l))
 _sig("eha_sim_failure", _i, _vp, _dp, _dp, _i)
 _sig("eha_sim_time", _d, _vp)
 _sig("eha_sim_peak_pressure", _d, _vp)
+_sig("eha_model_set_energy", _i, _vp, _i, _i)
+_sig("eha_model_ledger_info", _i, _vp, _i, C.POINTER(_cp), C.POINTER(_cp), C.POINTER(_i),
+     C.POINTER(_i), C.POINTER(_cp))
+_sig("eha_sim_ledger", _i, _vp, _dp, _i)
+_sig("eha_sim_set_thermal", _i, _vp, _dp)
+_sig("eha_sim_oil_temperature", _d, _vp)
+_sig("eha_walther_viscosity", _d, _d, _d, _d)
 _sig("eha_sizeof", _l, _i)
 
 def status_name(rc: int) -> str:
@@ -105,6 +112,8 @@ def status_name(rc: int) -> str:
     return lib.eha_status_name(rc).decode()
 
 
+#: kinds of the energy ledger's entries (eha_energy_kind)
+ENERGY_KINDS = ("input", "delivered", "stored", "loss")
 #: port types of the component library (eha_port_type)
 PORT_TYPES = ("hydraulic", "mechanical", "signal")
 #: eha_sizeof kinds
@@ -164,17 +173,29 @@ class Model:
         #: the columns of a result row (eha_sim's, then the model's other outputs)
         self.columns: list[str] = [lib.eha_sim_column_name(self.buf, i).decode()
                                    for i in range(lib.eha_sim_column_count(self.buf))]
+        ledger = []
+        for i in range(lib.eha_model_count(self.buf, 8)):  # EHA_COUNT_LEDGER
+            comp, mech, doc, kind, st = _cp(), _cp(), _cp(), _i(), _i()
+            lib.eha_model_ledger_info(self.buf, i, C.byref(comp), C.byref(mech), C.byref(kind),
+                                      C.byref(st), C.byref(doc))
+            ledger.append((comp.value.decode(), mech.value.decode(), ENERGY_KINDS[kind.value],
+                           bool(st.value), doc.value.decode()))
+        #: the energy ledger's entries: (component, mechanism, kind, state function, doc)
+        self.ledger: tuple[tuple[str, str, str, bool, str], ...] = tuple(ledger)
 
     @property
     def state_names(self) -> list[str]:
         """Names of all states (dynamic first)."""
         return [s[0] for s in self.states]
 
-    def instance(self, params=None) -> C.Array:
+    def instance(self, params=None, ledger: bool = False, thermal: bool = False) -> C.Array:
         """A copy of the compiled model with parameters ``params`` (table order)
-        set; raises ``ValueError`` naming the parameter, value and limits."""
+        set, the energy ledger (and the thermal column) on if asked; raises
+        ``ValueError`` naming the parameter, value and limits."""
         buf = buffer(SIZEOF_MODEL)
         C.memmove(buf, self.buf, C.sizeof(buf))
+        if ledger or thermal:
+            lib.eha_model_set_energy(buf, 1, int(thermal))
         if params is not None:
             pv = np.ascontiguousarray(params, dtype=float)
             bad = C.c_int(-1)

@@ -193,6 +193,34 @@ class Result:
     controller: str
     stats: dict[str, int] = field(default_factory=dict)
     peak_pressure: float = math.nan
+    #: the energy ledger's raw values (``simulate(..., energy=True)``): entry
+    #: (component, mechanism, kind, state function, doc) -> J
+    ledger: dict | None = None
+
+    def energy(self):
+        """The energy ledger of this run (:class:`ehalab.analysis.energy.EnergyLedger`):
+        per component and mechanism [J], with energy in = delivered + change in stored
+        + losses and the residual. Every entry is integrated exactly by the solver (a
+        quadrature) or is a state function (kinetic, spring); the run must have been
+        made with ``simulate(..., energy=True)`` (``ehalab run --energy``).
+
+        Returns
+        -------
+        EnergyLedger
+            The table, the balance, ``to_dict()`` (energy.json), ``save()``, ``sankey()``.
+
+        Raises
+        ------
+        ValueError
+            If the run has no ledger.
+        """
+        from .analysis.energy import EnergyLedger
+
+        if self.ledger is None:
+            raise ValueError(f"{self.scenario.name} / {self.controller}: this run has no energy "
+                             "ledger: run it with simulate(..., energy=True) or "
+                             "`ehalab run ... --energy` (`ehalab energy SCENARIO`)")
+        return EnergyLedger.from_entries(self.ledger, f"{self.scenario.name} / {self.controller}")
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.data[key]
@@ -381,15 +409,22 @@ class Plant:
         Validated scenario (plant, signals, sim and sensor keys are used).
     """
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, energy: bool = False):
+        from .model.thermal import thermal_vector
+
         v = scenario.values
         self.scenario = scenario
         self.model = scenario.circuit.model
-        #: result columns of this circuit
-        self.columns = self.model.columns
+        th = thermal_vector(v)
+        #: the energy ledger is on (asked for, or needed by the lumped thermal model)
+        self.energy = bool(energy) or th is not None
+        #: result columns of this circuit (and T_oil with the lumped thermal model)
+        self.columns = self.model.columns + (["T_oil"] if th is not None else [])
         #: names of the dynamic states (the order of the core's state vector)
         self.state_names = self.model.state_names[: self.model.n_dyn]
-        self._plant = self.model.instance(scenario.plant_vector())
+        #: the core's state count (the ledger's slots follow the quadratures)
+        self.n_state = self.model.n_state + (len(self.model.ledger) if self.energy else 0)
+        self._plant = self.model.instance(scenario.plant_vector(), self.energy, th is not None)
         self._solver = _core.buffer(1)
         rc = _core.lib.eha_solver_init(self._solver, SOLVERS[v["sim.solver"]], v["sim.step"],
                                        v["sim.rtol"])
@@ -405,6 +440,12 @@ class Plant:
             raise ValueError(f"reference/load/command signal: {_core.status_name(rc)}")
         _core.lib.eha_sim_set_sensor(self._sim, v["sensor.position_noise"],
                                      v["sensor.position_quantum"], int(v["sensor.seed"]))
+        if th is not None:
+            tv = np.array(th, dtype=float)
+            rc = _core.lib.eha_sim_set_thermal(self._sim, _core.dptr(tv))
+            if rc:
+                raise ValueError(f"plant.thermal.*: {_core.status_name(rc)} (heat_capacity > 0, "
+                                 "convection and cooler_conductance >= 0, temperatures > 0 K)")
         self.n_samples = int(round(v["sim.duration"] / self.ts)) + 1
         self._meas = _core.Meas()
 
@@ -414,10 +455,20 @@ class Plant:
         return self._sim
 
     def state(self) -> np.ndarray:
-        """Full state vector (dynamic states then quadratures)."""
-        y = np.zeros(self.model.n_state)
-        _core.lib.eha_sim_state(self._sim, _core.dptr(y), self.model.n_state)
+        """Full state vector (dynamic states, quadratures, then the ledger's slots)."""
+        y = np.zeros(self.n_state)
+        _core.lib.eha_sim_state(self._sim, _core.dptr(y), self.n_state)
         return y
+
+    def ledger(self) -> np.ndarray | None:
+        """The energy ledger so far [J], one value per entry of the model's
+        ``ledger`` table (integrals from t0; state functions as their change),
+        or None when the ledger is off."""
+        if not self.energy:
+            return None
+        en = np.zeros(len(self.model.ledger))
+        rc = _core.lib.eha_sim_ledger(self._sim, _core.dptr(en), len(en))
+        return en if rc == 0 else None
 
     def time(self) -> float:
         """Time of the current sample [s]."""
@@ -497,8 +548,12 @@ class Plant:
         label : str
             Controller label.
         """
-        return Result(_columns(out, n, self.columns), self.scenario, label, self.stats(),
-                      self.peak_pressure())
+        res = Result(_columns(out, n, self.columns), self.scenario, label, self.stats(),
+                     self.peak_pressure())
+        en = self.ledger()
+        if en is not None:
+            res.ledger = dict(zip(self.model.ledger, en.tolist(), strict=True))
+        return res
 
     def _raise(self, rc: int, partial: Result | None = None) -> None:
         frc, t, y = self.failure()
@@ -745,7 +800,7 @@ def _columns(out: np.ndarray, n: int, names: list[str]) -> dict[str, np.ndarray]
 
 def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
              overrides: dict[str, Any] | list[str] | None = None, plant: str | None = None,
-             mapping: dict[str, str] | None = None) -> Result:
+             mapping: dict[str, str] | None = None, energy: bool = False) -> Result:
     """Run a scenario in closed loop.
 
     Parameters
@@ -764,6 +819,10 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
         (see ``docs/fmi.md``).
     mapping : dict, optional
         FMU variable names for ehalab's signals, with ``plant``.
+    energy : bool, optional
+        Keep the energy ledger (:meth:`Result.energy`): every component's powers
+        integrated by the solver beside the plant (the trajectory is bitwise the
+        same; the run costs a little more). On anyway with the lumped thermal model.
 
     Returns
     -------
@@ -792,7 +851,7 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
         from .fmi import simulate_fmu_plant
 
         return simulate_fmu_plant(sc, controller, plant, mapping)
-    pl = Plant(sc)
+    pl = Plant(sc, energy)
     for msg in start_warnings(sc):
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
     out = np.zeros((n, len(pl.columns)))

@@ -34,7 +34,7 @@ extern "C" {
 
 #define EHA_MAXCOMP 40    /* components in one circuit */
 #define EHA_MAXNODE 40    /* nodes in one circuit (inputs included) */
-#define EHA_MAXSTATE 64   /* states (dynamic + quadratures) */
+#define EHA_MAXSTATE 128  /* states (dynamic + quadratures + energy ledger) */
 #define EHA_MAXOUT 96     /* outputs */
 #define EHA_MAXPARAM 192  /* distinct parameter keys */
 #define EHA_MAXCPARAM 24  /* parameters of one component class */
@@ -42,6 +42,7 @@ extern "C" {
 #define EHA_MAXSCR 8      /* scratch values of one component (flows kept for its outputs) */
 #define EHA_NDERIVED 8    /* derived constants of one component */
 #define EHA_NAMELEN 48    /* instance / node / key / column names, with the terminating 0 */
+#define EHA_MAXENERGY 10  /* energy-ledger entries of one component class */
 
 typedef enum eha_port_type { EHA_PORT_HYD = 0, EHA_PORT_MECH = 1, EHA_PORT_SIG = 2 } eha_port_type;
 
@@ -73,6 +74,10 @@ typedef struct eha_eval {
     double s[EHA_MAXNODE];     /* signal node value (inputs, servo speed ...) */
     double scr[EHA_MAXCOMP][EHA_MAXSCR];
     double p_ref;              /* low-pressure reference of the circuit (tank / accumulator) [Pa] */
+    /* the oil's temperature as the components see it (eha_model.h, "heat"):
+     * viscosity and bulk modulus relative to their values at the reference
+     * temperature; exactly 1 for an isothermal run */
+    double visc_ratio, beta_ratio;
     const int *node_state;     /* state index holding a node's pressure / position (-1 none) */
 } eha_eval;
 
@@ -98,11 +103,32 @@ typedef struct eha_inst {
     int node[EHA_MAXPORT];        /* node of each port */
     int pidx[EHA_MAXCPARAM];      /* circuit parameter of each class parameter */
     int s0, q0, o0;               /* first dynamic state, quadrature, output */
+    int e0;                       /* first energy-ledger slot (a state after the quadratures) */
     int active;                   /* dynamic states in use with these parameters */
     double p[EHA_MAXCPARAM];      /* its parameter values (class table order) */
     double d[EHA_NDERIVED];       /* derived constants (setup) */
     char name[EHA_NAMELEN], group[EHA_NAMELEN];
 } eha_inst;
+
+/* An energy-ledger entry of a component class (docs/energy.md): what kind of
+ * energy it is and whether it is a power integrated by the solver (a
+ * quadrature, exact between samples) or a stored energy that is a function of
+ * the state (state = 1: kinetic, spring; its change is E(end) - E(start)).
+ * With every component's entries, energy in = delivered + change in stored +
+ * losses at every instant, so the ledger closes to the solver's accuracy. */
+typedef enum eha_energy_kind {
+    EHA_EN_INPUT = 0,      /* energy into the circuit: shaft, supply, tank, electrical */
+    EHA_EN_DELIVERED = 1,  /* work done on the load */
+    EHA_EN_STORED = 2,     /* into storage: oil compression, kinetic, gas, spring, inductance */
+    EHA_EN_LOSS = 3        /* dissipated (heat): throttling, leakage, friction, ... */
+} eha_energy_kind;
+
+typedef struct eha_energy_desc {
+    const char *name;      /* the mechanism: "throttling", "leakage", "kinetic" ... */
+    int kind;              /* eha_energy_kind */
+    int state;             /* 1: a state function (stored), 0: the integral of a power */
+    const char *doc;
+} eha_energy_desc;
 
 typedef struct eha_comp_class {
     const char *name, *doc;
@@ -134,6 +160,13 @@ typedef struct eha_comp_class {
      * one gets the analytic Jacobian, any other finite differences. Only the
      * dynamic rows and the active columns are asked for. */
     void (*jacobian)(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J);
+    /* the energy ledger (optional): its entries; power fills pw[k] [W] of
+     * every entry that is not a state function from the evaluated circuit (e
+     * after the rates phase, dy; called only while the ledger is on); stored
+     * fills en[k] [J] of the state-function entries */
+    const eha_energy_desc *energy; int n_energy;
+    void (*power)(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw);
+    void (*stored)(const eha_inst *c, const eha_eval *e, const double *y, double *en);
 } eha_comp_class;
 
 /* the registry: every component class (eha_components.c) */
@@ -224,6 +257,18 @@ static inline void eha_jac_pass_dp(eha_jac *J, const eha_inst *c, double dflow_d
     eha_jac_pass(J, c->node[0], c->node[1], c->node[0], dflow_ddp);
     eha_jac_pass(J, c->node[0], c->node[1], c->node[1], -dflow_ddp);
 }
+
+/* the energy ledger of a two-port valve passing its first quadrature's
+ * derivative from port 0 to port 1: pw[0] = Q (p_0 - p_1) (throttling);
+ * _rev: from port 1 to port 0 (a pilot-operated check valve's low side ->
+ * line); the node power p (Q_in + Q_boundary) of port 0's node (a volume's
+ * compression, an accumulator's gas) and its negative (a tank or supply:
+ * what the boundary gives the circuit) */
+void eha_pass_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw);
+void eha_pass_power_rev(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw);
+void eha_node_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw);
+void eha_boundary_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw);
+extern const eha_energy_desc eha_throttling_energy[1];
 
 /* outputs "q" (its first quadrature's derivative) and "vol" (that quadrature) of a valve */
 void eha_flow_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out);

@@ -41,6 +41,13 @@ typedef struct eha_param_slot {
 
 typedef struct eha_model {
     int n_comp, n_node, n_state, n_dyn, n_active, n_out, n_param;
+    /* the energy ledger (eha_model_set_energy): its slots follow the
+     * quadratures and count in n_state only while it is on */
+    int n_base, n_ledger, ledger, thermal;
+    double visc_ratio, beta_ratio;      /* the oil's temperature (eha_model_set_temperature) */
+    int n_enop;
+    unsigned char en_comp[EHA_MAXCOMP]; /* components with a power callback */
+    unsigned char ledger_comp[EHA_MAXSTATE], ledger_k[EHA_MAXSTATE]; /* each slot's component, entry */
     int ready;                          /* parameters set and valid */
     eha_inst comp[EHA_MAXCOMP];
     int node_type[EHA_MAXNODE];
@@ -93,7 +100,7 @@ int eha_model_defaults(const eha_model *m, double *p, int n);
 
 enum eha_count_kind {
     EHA_COUNT_STATE = 0, EHA_COUNT_DYN, EHA_COUNT_ACTIVE, EHA_COUNT_OUT, EHA_COUNT_PARAM,
-    EHA_COUNT_COMP, EHA_COUNT_NODE, EHA_COUNT_INPUT
+    EHA_COUNT_COMP, EHA_COUNT_NODE, EHA_COUNT_INPUT, EHA_COUNT_LEDGER
 };
 int eha_model_count(const eha_model *m, int kind);
 int eha_model_param_info(const eha_model *m, int i, const char **key, const char **unit, double *def,
@@ -131,6 +138,23 @@ int eha_model_outputs(const eha_model *m, double t, const double *y, const doubl
 int eha_model_outputs_raw(const eha_model *m, double t, const double *y, const double *in, double *raw);
 /* initial state at t0 for the inputs in */
 int eha_model_initial_state(const eha_model *m, double t0, const double *in, double *y);
+/* The energy ledger (docs/energy.md). ledger = 1 appends the components'
+ * energy entries to the state as quadratures integrated by the solver (the
+ * dynamic states are untouched: the same trajectory, bit for bit); thermal =
+ * 1 (needs the ledger) adds the column T_oil to the sim's rows. Call before
+ * eha_sim_init / eha_model_initial_state; n_state changes with it. */
+int eha_model_set_energy(eha_model *m, int ledger, int thermal);
+/* entry i of the ledger: component name, mechanism, kind (eha_energy_kind),
+ * state (1 = a state function), doc */
+int eha_model_ledger_info(const eha_model *m, int i, const char **comp, const char **mech, int *kind,
+                          int *state, const char **doc);
+/* the ledger's values at (t, y, in): the integrals (state(s) after the
+ * quadratures, 0 at the initial state) and the state functions [J] */
+int eha_model_ledger_values(const eha_model *m, double t, const double *y, const double *in, double *en);
+/* viscosity and bulk modulus relative to their reference values (1, 1: the
+ * isothermal model; both > 0) */
+int eha_model_set_temperature(eha_model *m, double visc_ratio, double beta_ratio);
+
 /* physical-range check of an accepted state (EHA_ERR_STATE / NONFINITE) */
 int eha_model_check(const eha_model *m, const double *y);
 

@@ -37,6 +37,26 @@ int eha_sim_column_count(const eha_model *m);
 const char *eha_sim_column_name(const eha_model *m, int col);
 int eha_sim_column_index(const eha_model *m, const char *name);
 
+/* the lumped thermal model's parameters (eha_sim_set_thermal), SI */
+#define EHA_THERMAL_PARAMS(X) \
+    X(C, "heat_capacity", "J/K", "heat capacity of the oil and the metal it wets") \
+    X(G, "convection", "W/K", "heat transfer to ambient, h A") \
+    X(TAMB, "ambient_temperature", "K", "ambient temperature") \
+    X(T0, "initial_temperature", "K", "oil temperature at t0") \
+    X(GC, "cooler_conductance", "W/K", "cooler: extra heat transfer to ambient while on (0: none)") \
+    X(TC, "cooler_on_temperature", "K", "cooler thermostat: on above this oil temperature") \
+    X(TREF, "reference_temperature", "K", "temperature at which the circuit's viscous and bulk-modulus parameters hold") \
+    X(NU40, "nu40", "m**2/s", "kinematic viscosity at 40 degC (ISO VG grade)") \
+    X(NU100, "nu100", "m**2/s", "kinematic viscosity at 100 degC") \
+    X(KBETA, "bulk_modulus_temperature_coefficient", "1/K", "relative fall of the bulk modulus per kelvin")
+#define EHA_X_ENUM(ID, name, unit, doc) EHA_TH_##ID,
+enum eha_thermal_param { EHA_THERMAL_PARAMS(EHA_X_ENUM) EHA_NTHERMAL };
+#undef EHA_X_ENUM
+
+/* kinematic viscosity [m^2/s] at temperature T [K] by Walther's equation
+ * (ASTM D341) through (40 degC, nu40) and (100 degC, nu100) */
+double eha_walther_viscosity(double nu40, double nu100, double T);
+
 typedef struct eha_sim {
     eha_model model;
     eha_solver solver;
@@ -58,6 +78,12 @@ typedef struct eha_sim {
     /* the largest line pressure (p1, p2) so far [Pa]: recorded samples and
      * every accepted solver step between them (eha_solver watch) */
     double peak;
+    /* the energy ledger (model.ledger): the state functions at t0 */
+    double ledger0[EHA_MAXSTATE];
+    /* the lumped thermal model (eha_sim_set_thermal; docs/energy.md, "heat") */
+    int thermal;
+    double th[EHA_NTHERMAL];
+    double t_oil, loss_prev;  /* oil temperature [K]; the losses' integral at the last sample [J] */
     /* failure report */
     int status;
     double fail_t;
@@ -83,6 +109,19 @@ int eha_sim_apply(eha_sim *s, double u);
  * without advancing past it) into out[n_samples][eha_sim_column_count]; *n_done rows
  * written even on failure. */
 int eha_sim_run(eha_sim *s, eha_ctrl *c, long n_samples, double *out, long *n_done);
+
+/* the lumped thermal model on (th[EHA_NTHERMAL], SI, see EHA_THERMAL_PARAMS;
+ * the model needs its ledger and thermal column: eha_model_set_energy(m, 1,
+ * 1) before eha_sim_init), or off (th = NULL). One oil temperature node: C
+ * dT/dt = P_loss - (G + G_cooler) (T - T_amb), P_loss the ledger's losses
+ * over each control period; T is held over the period (multirate: the
+ * thermal time constant C / G is 1e4-1e5 control periods) and integrated
+ * exactly for that mean loss. Viscosity (Walther) and bulk modulus follow T. */
+int eha_sim_set_thermal(eha_sim *s, const double *th);
+/* the ledger's values now minus at t0 (n = its entry count) [J] */
+int eha_sim_ledger(const eha_sim *s, double *en, int n);
+/* the oil temperature [K] (NaN when the thermal model is off) */
+double eha_sim_oil_temperature(const eha_sim *s);
 
 /* the largest line pressure (p1, p2, gauge) over every recorded sample and
  * every accepted solver step so far [Pa] (-HUGE_VAL before the first row) */
