@@ -27,7 +27,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
             mapping = dict(m.split("=", 1) for m in (a.map or []))
             res = simulate(sc, a.controller, plant=a.plant_fmu, mapping=mapping or None)
         else:
-            res = simulate(sc, a.controller)
+            res = simulate(sc, a.controller, energy=a.energy)
     except KeyboardInterrupt as exc:  # Ctrl-C: keep what was computed, beside -o, marked
         partial = getattr(exc, "partial", None)
         if a.output and partial is not None and len(partial.t):
@@ -45,6 +45,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
         print(f"({len(res.t)} samples computed and not kept: -o run.csv, .parquet or .mat writes "
               "them, --plot draws them)")
     print(res.summary())
+    if a.energy:
+        print(res.energy())
     if a.plot is not None:
         _plot_out(res.data, None, a.plot or None, f"{sc.name} / {res.controller}")
     return 0
@@ -142,6 +144,8 @@ def _add_run(sub) -> None:
                    help="override a scenario key, units accepted (plant.load.mass=130kg)")
     p.add_argument("-o", "--output", help="output file (.csv, .parquet or .mat)")
     p.add_argument("--plant-fmu", help="drive this plant FMU instead of the built-in plant")
+    p.add_argument("--energy", action="store_true",
+                   help="keep and print the energy ledger (also into the run file's sidecar)")
     p.add_argument("--map", action="append", metavar="SIGNAL=FMUVAR",
                    help="FMU variable for an ehalab signal (with --plant-fmu)")
     p.add_argument("--plot", nargs="?", const="", default=None, metavar="FIG",
@@ -183,7 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_studio(sub)
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
-    for mod in ("circuit", "reproduce", "fmi", "studies", "bench", "linearize", "example"):
+    for mod in ("circuit", "reproduce", "fmi", "studies", "bench", "linearize", "example",
+                "analysis.energy_cli"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])
         except ImportError:

@@ -72,7 +72,7 @@ def _metadata(columns: list[str], title: str, url: str, circuit=None) -> dict:
 
 
 def write_csv_text(path: str | Path, text: str, columns: list[str], title: str = "",
-                   circuit=None) -> Path:
+                   circuit=None, extra: dict | None = None) -> Path:
     """Write a CSV file's text and its units sidecar, each atomically.
 
     Parameters
@@ -87,9 +87,12 @@ def write_csv_text(path: str | Path, text: str, columns: list[str], title: str =
         What the run is (scenario / controller), stored in the sidecar.
     circuit : Circuit, optional
         The run's circuit (units of its outputs; default ``eha-paper``).
+    extra : dict, optional
+        More sidecar entries (the energy ledger: ``ehalab:energy``).
     """
     path = Path(path)
     meta = _metadata(list(columns), title, path.name, circuit)
+    meta.update(extra or {})
     from ._atomic import write_text
 
     write_text(path, text)

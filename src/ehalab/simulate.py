@@ -261,8 +261,10 @@ class Result:
         text = "\n".join(lines) + "\n"
         if not np.isfinite(table).all():
             text = _blank_nan(text)
+        from .analysis.energy_cli import ledger_metadata
+
         return write_csv_text(path, text, cols, f"{self.scenario.name} / {self.controller}",
-                              self.scenario.circuit)
+                              self.scenario.circuit, ledger_metadata(self))
 
     def to_parquet(self, path: str | Path) -> Path:
         """Write a Parquet file, each column's unit in the schema metadata (docs/results.md).

@@ -203,19 +203,24 @@ def _sankey(led: EnergyLedger, path, top: int):
     rest = math.fsum(v for _, v in losses[top:])
     outs += losses[:top] + ([("other losses", rest)] if rest > 0 else [])
     outs = [(lab, v) for lab, v in outs if v > 1e-3 * abs(total)]
-    fig, ax = plt.subplots(figsize=(9, 5.5))
+    fig, ax = plt.subplots(figsize=(10, 6.5))
     ax.axis("off")
     if total > 0:
         flows = [1.0] + [-v / total for _, v in outs]
         labels = [f"input\n{total:.3g} J"] + [f"{lab}\n{v:.3g} J" for lab, v in outs]
         n = len(outs)
+        # the load straight on; storage up; the losses alternately down and up,
+        # their arrows staggered so that the labels do not overlap
         orient = [0] + [0 if i == 0 else (1 if i % 2 else -1) for i in range(n)]
-        Sankey(ax=ax, scale=1.0, offset=0.25, head_angle=120, format="", unit="",
-               gap=0.4).add(flows=flows, labels=labels, orientations=orient,
-                            pathlengths=[0.4] + [0.6] * n, trunklength=1.5,
-                            facecolor="#9ecae1", edgecolor="#3182bd").finish()
+        lengths = [0.5] + [0.5] + [0.35 + 0.55 * ((i // 2) % 2) for i in range(1, n)]
+        Sankey(ax=ax, scale=1.0, offset=0.2, head_angle=120, format="", unit="",
+               gap=0.55).add(flows=flows, labels=labels, orientations=orient,
+                             pathlengths=lengths, trunklength=2.2,
+                             facecolor="#9ecae1", edgecolor="#3182bd").finish()
+        for t in ax.texts:
+            t.set_fontsize(8)
     ax.set_title(f"{led.title}: where each joule goes (efficiency "
-                 f"{100 * led.efficiency:.1f} %)" if led.title else "energy ledger")
+                 f"{100 * led.efficiency:.1f} %)" if led.title else "energy ledger", pad=34)
     fig.tight_layout()
     if path is not None:
         from .._atomic import atomic_path
