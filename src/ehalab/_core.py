@@ -115,7 +115,7 @@ def status_name(rc: int) -> str:
 #: kinds of the energy ledger's entries (eha_energy_kind)
 ENERGY_KINDS = ("input", "delivered", "stored", "loss")
 #: port types of the component library (eha_port_type)
-PORT_TYPES = ("hydraulic", "mechanical", "signal")
+PORT_TYPES = ("hydraulic", "mechanical", "signal", "rotational")
 #: eha_sizeof kinds
 SIZEOF_MODEL, SIZEOF_SOLVER, SIZEOF_SIGNAL, SIZEOF_CTRL, SIZEOF_SIM, SIZEOF_MEAS = range(6)
 
