@@ -202,6 +202,41 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[7] = scr[3];
 }
 
+/* the energy ledger (docs/energy.md): v i from the bus = R i^2 + d(L i^2 / 2)
+ * + d(J w^2 / 2) + b w^2 + tau_c tanh(w / w_s) w + the power into the shaft's
+ * other components, which they count as their input (so the motor's shaft
+ * entry is its negative: the bus is the circuit's one input) */
+static const eha_energy_desc energy[] = {
+    {"electrical", EHA_EN_INPUT, 0, "v i: power from the DC bus (negative while regenerating)"},
+    {"shaft", EHA_EN_INPUT, 0, "T_shaft w: minus the power the shaft's other components take (they count it)"},
+    {"joule", EHA_EN_LOSS, 0, "R i^2: copper loss"},
+    {"viscous_friction", EHA_EN_LOSS, 0, "b w^2: bearings"},
+    {"coulomb_friction", EHA_EN_LOSS, 0, "tau_c tanh(w / w_s) w"},
+    {"kinetic", EHA_EN_STORED, 1, "J w^2 / 2"},
+    {"inductance", EHA_EN_STORED, 1, "L i^2 / 2"}};
+
+static void power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    const double *p = c->p;
+    double w = y[c->s0];
+    drive d;
+    (void)dy;
+    evaluate(c, e->s[c->node[0]], y, &d);
+    pw[0] = d.v * d.i;
+    pw[1] = e->f[c->node[1]] * w;
+    pw[2] = p[RES] * d.i * d.i;
+    pw[3] = p[BV] * w * w;
+    pw[4] = p[BC] * tanh(w / p[WS]) * w;
+}
+
+static void stored(const eha_inst *c, const eha_eval *e, const double *y, double *en)
+{
+    double w = y[c->s0], i = c->active == 3 ? y[c->s0 + 2] : 0.0;
+    (void)e;
+    en[5] = 0.5 * c->p[INERTIA] * w * w;
+    en[6] = 0.5 * c->p[IND] * i * i;
+}
+
 const eha_comp_class eha_comp_motor = {
     .name = "motor",
     .doc = "servo motor and drive (DC-equivalent PMSM, PI speed loop, current and voltage limits) on a shaft",
@@ -213,4 +248,5 @@ const eha_comp_class eha_comp_motor = {
     .defines = 2, .states_last = 1,
     .setup = setup, .potential = potential, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 7, .power = power, .stored = stored,
 };

@@ -36,7 +36,7 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     int a = c->node[0], b = c->node[1];
     double dp = e->p[a] - e->p[b];
-    double q = c->d[0] * e->s[c->node[2]] - c->p[CL] * dp;
+    double q = c->d[0] * e->s[c->node[2]] - c->p[CL] / e->visc_ratio * dp; /* laminar: 1 / viscosity */
     (void)y;
     e->q[a] += q;
     e->q[b] -= q;
@@ -50,9 +50,9 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_jac *J)
 {
     int a = c->node[0], b = c->node[1], ks = eha_jac_col(J, c->node[2]);
-    (void)e; (void)y;
-    eha_jac_pass(J, b, a, a, -c->p[CL]);
-    eha_jac_pass(J, b, a, b, c->p[CL]);
+    (void)y;
+    eha_jac_pass(J, b, a, a, -c->p[CL] / e->visc_ratio);
+    eha_jac_pass(J, b, a, b, c->p[CL] / e->visc_ratio);
     if (ks >= 0) {
         J->dq[a][ks] += c->d[0];
         J->dq[b][ks] -= c->d[0];

@@ -60,10 +60,12 @@ static int setup(eha_inst *c, int *bad)
     return EHA_OK;
 }
 
-static double torque(const eha_inst *c, double dp, double w)
+/* the torque it takes from the shaft; its viscous part with the oil's viscosity */
+static double torque(const eha_inst *c, const eha_eval *e, double dp, double w)
 {
     double th = tanh(w / c->p[WS]);
-    return c->d[1] * (dp + (1.0 / c->p[ETA_HM] - 1.0) * fabs(dp) * th) + c->p[BV] * w + c->p[BC] * th;
+    return c->d[1] * (dp + (1.0 / c->p[ETA_HM] - 1.0) * fabs(dp) * th) + c->p[BV] * e->visc_ratio * w
+           + c->p[BC] * th;
 }
 
 /* the fill ratio at speed w and its derivatives by p_a, p_b and w */
@@ -86,13 +88,14 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     int a = c->node[0], b = c->node[1], s = c->node[2], dr = c->node[3];
     double w = e->v[s], pa = e->p[a], pb = e->p[b], pd = e->p[dr], dp = pa - pb;
     double fill = fill_ratio(c, e, w, NULL, NULL, NULL);
-    double q = fill * c->d[0] * w - c->p[CS] * dp;
-    double qea = c->p[CE] * (pa - pd), qeb = c->p[CE] * (pb - pd), *scr = e->scr[c->idx];
+    double cs = c->p[CS] / e->visc_ratio, ce = c->p[CE] / e->visc_ratio; /* laminar: 1 / viscosity */
+    double q = fill * c->d[0] * w - cs * dp;
+    double qea = ce * (pa - pd), qeb = ce * (pb - pd), *scr = e->scr[c->idx];
     (void)y;
     e->q[a] += q - qea;
     e->q[b] -= q + qeb;
     e->q[dr] += qea + qeb;
-    e->f[s] -= torque(c, dp, w);
+    e->f[s] -= torque(c, e, dp, w);
     dy[c->q0] = q;
     dy[c->q0 + 1] = fabs(q);
     dy[c->q0 + 2] = q * dp;
@@ -109,15 +112,16 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     double fpa, fpb, fw, fill = fill_ratio(c, e, w, &fpa, &fpb, &fw);
     double g = 1.0 / c->p[ETA_HM] - 1.0, sdp = dp > 0.0 ? 1.0 : (dp < 0.0 ? -1.0 : 0.0);
     double tdp = c->d[1] * (1.0 + g * sdp * th);
+    double cs = c->p[CS] / e->visc_ratio, ce = c->p[CE] / e->visc_ratio;
     (void)y;
     /* Q from b into a */
-    eha_jac_pass(J, b, a, a, -c->p[CS] + fpa * c->d[0] * w);
-    eha_jac_pass(J, b, a, b, c->p[CS] + fpb * c->d[0] * w);
+    eha_jac_pass(J, b, a, a, -cs + fpa * c->d[0] * w);
+    eha_jac_pass(J, b, a, b, cs + fpb * c->d[0] * w);
     /* the case drain */
-    eha_jac_pass(J, a, dr, a, c->p[CE]);
-    eha_jac_pass(J, a, dr, dr, -c->p[CE]);
-    eha_jac_pass(J, b, dr, b, c->p[CE]);
-    eha_jac_pass(J, b, dr, dr, -c->p[CE]);
+    eha_jac_pass(J, a, dr, a, ce);
+    eha_jac_pass(J, a, dr, dr, -ce);
+    eha_jac_pass(J, b, dr, b, ce);
+    eha_jac_pass(J, b, dr, dr, -ce);
     /* the torque on the shaft */
     if (ka >= 0) J->df[s][ka] -= tdp;
     if (kb >= 0) J->df[s][kb] += tdp;
@@ -125,7 +129,7 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
         double sech2 = (1.0 - th * th) / c->p[WS];
         J->dq[a][ks] += (fill + fw * w) * c->d[0];
         J->dq[b][ks] -= (fill + fw * w) * c->d[0];
-        J->df[s][ks] -= c->d[1] * g * fabs(dp) * sech2 + c->p[BV] + c->p[BC] * sech2;
+        J->df[s][ks] -= c->d[1] * g * fabs(dp) * sech2 + c->p[BV] * e->visc_ratio + c->p[BC] * sech2;
     }
 }
 
@@ -133,7 +137,7 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
 static int init(const eha_inst *c, eha_eval *e, double *y, int pass)
 {
     (void)y;
-    if (pass == 2) e->fl[c->node[2]] += torque(c, e->p[c->node[0]] - e->p[c->node[1]], 0.0);
+    if (pass == 2) e->fl[c->node[2]] += torque(c, e, e->p[c->node[0]] - e->p[c->node[1]], 0.0);
     return EHA_OK;
 }
 
@@ -144,10 +148,34 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[1] = y[c->q0];
     out[2] = y[c->q0 + 1];
     out[3] = y[c->q0 + 2];
-    out[4] = torque(c, e->p[a] - e->p[b], e->v[c->node[2]]);
+    out[4] = torque(c, e, e->p[a] - e->p[b], e->v[c->node[2]]);
     out[5] = e->scr[c->idx][0];
     out[6] = dy[c->q0 + 3];
     out[7] = y[c->q0 + 3];
+}
+
+/* the energy ledger: the shaft's power split into what reaches the lines and
+ * the losses by mechanism (docs/energy.md) */
+static const eha_energy_desc energy[] = {
+    {"shaft", EHA_EN_INPUT, 0, "tau w: power taken from the shaft (from a motor on it: that motor's shaft entry is its negative)"},
+    {"volumetric", EHA_EN_LOSS, 0, "((D / 2 pi) w - Q) (p_a - p_b): pressure-driven slip and incomplete filling"},
+    {"external_leakage", EHA_EN_LOSS, 0, "Q_e,a (p_a - p_d) + Q_e,b (p_b - p_d): case-drain leakage"},
+    {"hydromechanical", EHA_EN_LOSS, 0, "(D / 2 pi) (1 / eta_hm - 1) |dp| tanh(w / w_s) w"},
+    {"viscous_friction", EHA_EN_LOSS, 0, "b w^2"},
+    {"coulomb_friction", EHA_EN_LOSS, 0, "tau_c tanh(w / w_s) w"}};
+
+static void power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    int a = c->node[0], b = c->node[1], dr = c->node[3];
+    double w = e->v[c->node[2]], pa = e->p[a], pb = e->p[b], pd = e->p[dr], dp = pa - pb;
+    double th = tanh(w / c->p[WS]), ce = c->p[CE] / e->visc_ratio;
+    (void)y;
+    pw[0] = torque(c, e, dp, w) * w;
+    pw[1] = (c->d[1] * w - dy[c->q0]) * dp;
+    pw[2] = ce * (pa - pd) * (pa - pd) + ce * (pb - pd) * (pb - pd);
+    pw[3] = c->d[1] * (1.0 / c->p[ETA_HM] - 1.0) * fabs(dp) * th * w;
+    pw[4] = c->p[BV] * e->visc_ratio * w * w;
+    pw[5] = c->p[BC] * th * w;
 }
 
 const eha_comp_class eha_comp_shaft_pump = {
@@ -158,4 +186,5 @@ const eha_comp_class eha_comp_shaft_pump = {
     .quads = quads, .n_quads = 4,
     .outputs = outputs, .n_outputs = 8,
     .setup = setup, .flows = flows, .init = init, .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 6, .power = power,
 };

@@ -69,10 +69,11 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     const double *q = c->p;
     int n = c->node[0];
     double p = y[c->s0], vol = q[VOL] + e->vol[n], qnet = e->q[n] + e->qd[n];
-    double b = bulk_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]);
+    double beta = q[BETA] * e->beta_ratio; /* the oil's temperature (1: isothermal) */
+    double b = bulk_modulus(p, beta, q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]);
     double below = q[P_VAP] - (p + q[P_ATM]);
     if (!(vol > 0.0)) return EHA_ERR_STATE;
-    if (qnet > 0.0 && b < 1e-3 * q[BETA]) b = 1e-3 * q[BETA];
+    if (qnet > 0.0 && b < 1e-3 * beta) b = 1e-3 * beta;
     dy[c->s0] = b / vol * qnet + (below > 0.0 ? below / 1e-4 : 0.0);
     dy[c->q0] = exp_small(p / q[BETA]) * e->q[n];
     return EHA_OK;
@@ -87,18 +88,19 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     const double *q = c->p;
     int n = c->node[0], r = c->s0, k;
     double p = y[r], vol = q[VOL] + e->vol[n], qnet = e->q[n] + e->qd[n];
-    double b = bulk_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]), db;
+    double beta = q[BETA] * e->beta_ratio;
+    double b = bulk_modulus(p, beta, q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]), db;
     double *row = J->jac + r * J->ld;
-    if (qnet > 0.0 && b < 1e-3 * q[BETA]) {
-        b = 1e-3 * q[BETA];
+    if (qnet > 0.0 && b < 1e-3 * beta) {
+        b = 1e-3 * beta;
         db = 0.0;
     } else if (q[AIR] > 0.0) {
         /* the entrained-air law by a forward difference of the scalar law */
         double h = 1.4901161193847656e-08 * (fabs(p) + 1e5);
-        db = (bulk_modulus(p + h, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]) - b) / h;
+        db = (bulk_modulus(p + h, beta, q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]) - b) / h;
     } else {
         double z = (p + q[P_ATM] - q[P_VAP]) / q[P_CAV_TR];
-        db = q[BETA] * eha_smoothstep_d(z) / q[P_CAV_TR];
+        db = beta * eha_smoothstep_d(z) / q[P_CAV_TR];
     }
     for (k = 0; k < J->nd; ++k) row[k] += b / vol * J->dq[n][k] - b * qnet / (vol * vol) * J->dvol[n][k];
     row[r] += db / vol * qnet + (q[P_VAP] - (p + q[P_ATM]) > 0.0 ? -1.0 / 1e-4 : 0.0);
