@@ -646,7 +646,19 @@ static inline int all_finite(const double *x, int n)
 static void ledger_powers(const eha_model *m, const eha_eval *e, const double *y, double *dy)
 {
     int i, k;
-    double pw[EHA_MAXENERGY];
+    double pw[EHA_MAXENERGY], loss = 0.0;
+    if (m->ledger == 2) { /* the losses' sum only (the thermal model's heat) */
+        for (i = 0; i < m->n_enop; ++i) {
+            const eha_inst *c = &m->comp[m->en_comp[i]];
+            const eha_comp_class *cl = m->cls[c->idx];
+            for (k = 0; k < cl->n_energy; ++k) pw[k] = 0.0;
+            cl->power(c, e, y, dy, pw);
+            for (k = 0; k < cl->n_energy; ++k)
+                if (cl->energy[k].kind == EHA_EN_LOSS) loss += pw[k];
+        }
+        dy[m->n_base] = loss;
+        return;
+    }
     for (i = m->n_base; i < m->n_state; ++i) dy[i] = 0.0;
     for (i = 0; i < m->n_enop; ++i) {
         const eha_inst *c = &m->comp[m->en_comp[i]];
@@ -807,11 +819,11 @@ int eha_model_initial_state(const eha_model *m, double t0, const double *in, dou
 int eha_model_set_energy(eha_model *m, int ledger, int thermal)
 {
     if (!m) return EHA_ERR_NULL;
-    if ((ledger != 0 && ledger != 1) || (thermal != 0 && thermal != 1) || (thermal && !ledger))
+    if (ledger < 0 || ledger > 2 || (thermal != 0 && thermal != 1) || (thermal && !ledger))
         return EHA_ERR_USAGE;
     m->ledger = ledger;
     m->thermal = thermal;
-    m->n_state = m->n_base + (ledger ? m->n_ledger : 0);
+    m->n_state = m->n_base + (ledger == 1 ? m->n_ledger : (ledger == 2 ? 1 : 0));
     return EHA_OK;
 }
 
@@ -836,7 +848,7 @@ int eha_model_ledger_values(const eha_model *m, double t, const double *y, const
     double dy[EHA_MAXSTATE], st[EHA_MAXENERGY];
     int i, k, rc;
     if (!m || !y || !in || !en) return EHA_ERR_NULL;
-    if (!m->ready || !m->ledger) return EHA_ERR_USAGE;
+    if (!m->ready || m->ledger != 1) return EHA_ERR_USAGE;
     if ((rc = eval(m, &e, t, y, in, dy)) != EHA_OK) return rc;
     for (i = 0; i < m->n_ledger; ++i) en[i] = y[m->n_base + i];
     for (i = 0; i < m->n_comp; ++i) {

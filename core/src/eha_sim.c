@@ -118,7 +118,7 @@ int eha_sim_init(eha_sim *s, const eha_model *model, const eha_solver *solver,
     s->rng = 0x9E3779B97F4A7C15ULL;
     s->thermal = 0;
     s->t_oil = NAN;
-    if (rc == EHA_OK && model->ledger) rc = eha_model_ledger_values(model, t0, s->y, in, s->ledger0);
+    if (rc == EHA_OK && model->ledger == 1) rc = eha_model_ledger_values(model, t0, s->y, in, s->ledger0);
     return rc;
 }
 
@@ -239,6 +239,7 @@ static double losses(const eha_sim *s)
     const eha_model *m = &s->model;
     double acc = 0.0;
     int i;
+    if (m->ledger == 2) return s->y[m->n_base];
     for (i = 0; i < m->n_ledger; ++i) {
         const eha_energy_desc *d = &m->cls[m->ledger_comp[i]]->energy[m->ledger_k[i]];
         if (d->kind == EHA_EN_LOSS && !d->state) acc += s->y[m->n_base + i];
@@ -311,8 +312,7 @@ int eha_sim_ledger(const eha_sim *s, double *en, int n)
     const eha_model *m;
     if (!s || !en) return EHA_ERR_NULL;
     m = &s->model;
-    if (!m->ledger) return EHA_ERR_USAGE;
-    if (n != m->n_ledger) return EHA_ERR_USAGE;
+    if (m->ledger != 1 || n != m->n_ledger) return EHA_ERR_USAGE;
     t = now(s);
     in[EHA_IN_U] = s->u_last;
     in[EHA_IN_F] = eha_signal_value(&s->load, t);

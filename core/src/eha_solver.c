@@ -484,6 +484,7 @@ static int extrapolation(eha_solver *s, ctx *c, double t0, double t1, double *y)
     if (c->n == 16 && c->nd == 6) return ex_body(s, c, t0, t1, y, 16, 6);
     /* the same circuit with its energy ledger on (16 more quadratures) */
     if (c->n == 32 && c->nd == 6) return ex_body(s, c, t0, t1, y, 32, 6);
+    if (c->n == 17 && c->nd == 6) return ex_body(s, c, t0, t1, y, 17, 6); /* its heat only */
     return ex_body(s, c, t0, t1, y, c->n, c->nd);
 }
 

@@ -194,8 +194,8 @@ class Model:
         ``ValueError`` naming the parameter, value and limits."""
         buf = buffer(SIZEOF_MODEL)
         C.memmove(buf, self.buf, C.sizeof(buf))
-        if ledger or thermal:
-            lib.eha_model_set_energy(buf, 1, int(thermal))
+        if ledger or thermal:  # the whole ledger, or the losses' sum the heat needs
+            lib.eha_model_set_energy(buf, 1 if ledger else 2, int(thermal))
         if params is not None:
             pv = np.ascontiguousarray(params, dtype=float)
             bad = C.c_int(-1)

@@ -34,6 +34,7 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "f_hat": ("m/s^3", "estimate of f (Fourier approximator)"),
     "u_raw": ("rad/s", "controller output before saturation"),
     "saturated": ("", "1 while the output is clipped to u_max"),
+    "T_oil": ("K", "oil temperature (only with plant.thermal.model = lumped; docs/energy.md)"),
 }
 
 
@@ -100,4 +101,5 @@ def markdown(circuit=None) -> str:
     """
     rows = ["| column | unit | meaning |", "|---|---|---|"]
     rows += [f"| `{c}` | {u or '-'} | {d} |" for c, (u, d) in table(circuit).items()]
+    rows.append(f"| `T_oil` | {COLUMNS['T_oil'][0]} | {COLUMNS['T_oil'][1]} |")
     return "\n".join(rows) + "\n"

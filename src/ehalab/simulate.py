@@ -418,14 +418,16 @@ class Plant:
         self.scenario = scenario
         self.model = scenario.circuit.model
         th = thermal_vector(v)
-        #: the energy ledger is on (asked for, or needed by the lumped thermal model)
-        self.energy = bool(energy) or th is not None
+        #: the energy ledger is on (the lumped thermal model alone keeps only the
+        #: losses' sum, its heat)
+        self.energy = bool(energy)
         #: result columns of this circuit (and T_oil with the lumped thermal model)
         self.columns = self.model.columns + (["T_oil"] if th is not None else [])
         #: names of the dynamic states (the order of the core's state vector)
         self.state_names = self.model.state_names[: self.model.n_dyn]
         #: the core's state count (the ledger's slots follow the quadratures)
-        self.n_state = self.model.n_state + (len(self.model.ledger) if self.energy else 0)
+        self.n_state = self.model.n_state + (len(self.model.ledger) if self.energy else
+                                             (1 if th is not None else 0))
         self._plant = self.model.instance(scenario.plant_vector(), self.energy, th is not None)
         self._solver = _core.buffer(1)
         rc = _core.lib.eha_solver_init(self._solver, SOLVERS[v["sim.solver"]], v["sim.step"],

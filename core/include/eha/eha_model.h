@@ -141,7 +141,9 @@ int eha_model_initial_state(const eha_model *m, double t0, const double *in, dou
 /* The energy ledger (docs/energy.md). ledger = 1 appends the components'
  * energy entries to the state as quadratures integrated by the solver (the
  * dynamic states are untouched: the same trajectory, bit for bit); thermal =
- * 1 (needs the ledger) adds the column T_oil to the sim's rows. Call before
+ * 1 (needs the ledger) adds the column T_oil to the sim's rows; ledger = 2
+ * keeps one quadrature only, the losses' sum (what the thermal model needs:
+ * every power still computed, 1 more state instead of one per entry). Call before
  * eha_sim_init / eha_model_initial_state; n_state changes with it. */
 int eha_model_set_energy(eha_model *m, int ledger, int thermal);
 /* entry i of the ledger: component name, mechanism, kind (eha_energy_kind),
