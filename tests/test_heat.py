@@ -23,7 +23,7 @@ def _blow_off(over=None, duration="80 s"):
          "plant.thermal.heat_capacity": f"{C} J/K", "plant.thermal.convection": f"{G} W/K",
          "plant.thermal.ambient_temperature": "40 degC",
          "plant.thermal.initial_temperature": "40 degC", **(over or {})}
-    return ehalab.simulate("eha-paper-openloop", "openloop", o)
+    return ehalab.simulate("eha-paper-openloop", "openloop", o, energy=True)
 
 
 @pytest.fixture(scope="module")
@@ -98,3 +98,15 @@ def test_bad_thermal_values_name_the_key():
         ehalab.load_scenario("case1-step-100kg", {"plant.thermal.heat_capacity": "-1 J/K"})
     with pytest.raises(ehalab.ScenarioError, match="plant.fluid.viscosity_grade"):
         ehalab.load_scenario("case1-step-100kg", {"plant.fluid.viscosity_grade": "VG47"})
+
+
+def test_heat_alone_equals_heat_with_the_ledger():
+    # the lumped model alone integrates only the losses' sum: the same oil
+    # temperature (to rounding) as with every entry of the ledger kept
+    o = {"plant.thermal.model": "lumped", "sim.duration": "3 s",
+         "plant.thermal.heat_capacity": "20 J/K"}
+    a = ehalab.simulate("case1-step-100kg", "asmc", o)
+    b = ehalab.simulate("case1-step-100kg", "asmc", o, energy=True)
+    np.testing.assert_allclose(a["T_oil"], b["T_oil"], rtol=1e-12)
+    assert a["T_oil"][-1] > a["T_oil"][0]  # 20 J/K heats up
+    assert a.ledger is None and b.ledger is not None
