@@ -104,7 +104,7 @@ def test_heat_alone_equals_heat_with_the_ledger():
     # the lumped model alone integrates only the losses' sum: the same oil
     # temperature (to rounding) as with every entry of the ledger kept
     o = {"plant.thermal.model": "lumped", "sim.duration": "3 s",
-         "plant.thermal.heat_capacity": "20 J/K"}
+         "plant.thermal.heat_capacity": "20 J/K", "plant.thermal.initial_temperature": "20 degC"}
     a = ehalab.simulate("case1-step-100kg", "asmc", o)
     b = ehalab.simulate("case1-step-100kg", "asmc", o, energy=True)
     np.testing.assert_allclose(a["T_oil"], b["T_oil"], rtol=1e-12)
