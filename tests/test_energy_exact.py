@@ -75,3 +75,28 @@ def test_batch_runner_is_exact_too(case):
     assert got["max_pressure"] == r.peak_pressure
     assert got["hydraulic_energy_sampled"] == pytest.approx(
         metrics.hydraulic_energy(r["t"], r["q_pump"], r["p1"], r["p2"]), rel=1e-12)
+
+
+@pytest.mark.parametrize("case", ["case1-step-100kg", "case3-sine"])
+def test_league_energies_are_physical(case):
+    """Every league entry's energy (the batch runner's, as the league ranks by)
+    pays for the load: the pump's hydraulic energy = the load's work + the change
+    in stored energy + the hydraulic losses, each >= 0 (throttling, leakage,
+    friction), so it is never below the work + the stored change (the ledger's,
+    exact). The sampled trapezoid broke this for the paper's sign-law ASMC."""
+    from ehalab import bench
+
+    for entry in bench.CONTROLLERS:
+        if bench.not_applicable(entry.name, case):
+            continue
+        ov, _ = bench._case_overrides(case, entry, True)
+        sc = ehalab.load_scenario(case, ov)
+        got = dict(zip(studies.METRICS, _batch.batch_run([sc], entry.builtin, None)["metrics"][0],
+                       strict=True))
+        led = ehalab.simulate(sc, entry.builtin, energy=True).energy()
+        hyd_losses = sum(v for c, m in led.components.items() for k, v in m.items()
+                         if led.kinds[c][k] == "loss" and c != "pump")
+        assert hyd_losses >= 0.0
+        floor = led.delivered + led.stored_change
+        assert got["hydraulic_energy"] >= floor, (entry.name, got["hydraulic_energy"], floor)
+        assert got["hydraulic_energy"] == pytest.approx(floor + hyd_losses, rel=1e-4, abs=1e-6)

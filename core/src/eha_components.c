@@ -8,7 +8,7 @@
 extern const eha_comp_class eha_comp_volume, eha_comp_tank, eha_comp_accumulator, eha_comp_supply,
     eha_comp_pump, eha_comp_servo, eha_comp_mass, eha_comp_cylinder, eha_comp_double_rod,
     eha_comp_pocv, eha_comp_check_valve, eha_comp_relief, eha_comp_orifice, eha_comp_valve43,
-    eha_comp_motor, eha_comp_shaft_pump;
+    eha_comp_motor, eha_comp_shaft_pump, eha_comp_speed_source;
 
 static const eha_comp_class *const registry[] = {
     &eha_comp_volume,
@@ -27,6 +27,7 @@ static const eha_comp_class *const registry[] = {
     &eha_comp_valve43,
     &eha_comp_motor,
     &eha_comp_shaft_pump,
+    &eha_comp_speed_source,
 };
 
 #define NREG ((int)(sizeof registry / sizeof registry[0]))
