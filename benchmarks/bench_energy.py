@@ -77,9 +77,14 @@ def main() -> None:
     ap.add_argument("--baseline-runs", default="/work/baseline/paper/runs")
     ap.add_argument("--reps", type=int, default=7)
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--figure", help="also draw the duty cycle's oil temperature there (.png)")
+    ap.add_argument("--duty-only", action="store_true", help="only the duty cycle")
     a = ap.parse_args()
     lib = os.environ.get("EHALAB_CORE_LIB", str(ROOT / "build" / "libehacore.so"))
     src = str(ROOT / "src")
+    if a.duty_only:
+        duty(src, a.figure)
+        return
     if Path(a.baseline_runs).is_dir():
         same, total = bitwise(Path(a.baseline_runs))
         print(f"paper runs byte for byte equal to the baseline's: {same} / {total}")
@@ -98,6 +103,11 @@ def main() -> None:
     off = _time(lib, src, a.reps)
     for k in on:
         print(f"{k:28s} ledger on / off: {on[k] / off[k]:.3f}")
+    duty(src, a.figure)
+
+
+def duty(src: str, figure: str | None) -> None:
+    """The 30-minute duty cycle with heat on: time, temperatures, the figure."""
     sys.path.insert(0, src)
     import time
 
@@ -108,7 +118,36 @@ def main() -> None:
     dt = time.perf_counter() - t0
     dur = r.scenario["sim.duration"]
     print(f"eha-duty-cycle-30min (heat on): {dt:.2f} s for {dur:g} s, {dur / dt:.0f}x real "
-          f"time; T_oil {r['T_oil'][0] - 273.15:.1f} -> {r['T_oil'][-1] - 273.15:.1f} degC")
+          f"time; T_oil {r['T_oil'][0] - 273.15:.2f} -> {r['T_oil'][-1] - 273.15:.2f} degC")
+    if figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        import numpy as np
+
+        t = r["t"] / 60.0
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+        ax1.plot(t, r["T_oil"] - 273.15, lw=1.2)
+        ax1.axhline(r.scenario["plant.thermal.ambient_temperature"] - 273.15, color="0.5",
+                    ls="--", lw=0.8, label="ambient")
+        ax1.set_ylabel("oil temperature [degC]")
+        ax1.legend(loc="lower right")
+        ax1.grid(alpha=0.3)
+        # the mean loss power per reference period (10 s), from the pump's energy
+        # and the load's work at the samples: what heats the oil
+        n = int(round(10.0 / r.scenario["sim.sample_time"]))
+        e = r["energy_pump"][::n]
+        w = np.concatenate([[0.0], np.cumsum(np.diff(r["t"]) * 0.5 * (
+            (r["f_ext"] * r["v"])[1:] + (r["f_ext"] * r["v"])[:-1]))])[::n]
+        ax2.step(t[::n][1:], np.diff(e - w) / 10.0, where="pre", lw=1.0)
+        ax2.set_ylabel("losses after the pump [W]\n(mean per 10 s period)")
+        ax2.set_xlabel("time [min]")
+        ax2.grid(alpha=0.3)
+        fig.suptitle("eha-duty-cycle-30min: the case-3 motion for 30 min, lumped thermal model")
+        fig.tight_layout()
+        fig.savefig(figure, dpi=110)
+        print(f"wrote {figure}")
 
 
 if __name__ == "__main__":

@@ -226,5 +226,6 @@ def _sankey(led: EnergyLedger, path, top: int):
         from .._atomic import atomic_path
 
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=Path(path).suffix.lstrip(".") or "png", dpi=120)
+            fig.savefig(tmp, format=Path(path).suffix.lstrip(".") or "png", dpi=110,
+                        bbox_inches="tight")
     return fig
