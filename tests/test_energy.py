@@ -116,3 +116,21 @@ def test_energy_json_and_csv(tmp_path, capsys):
                  "-o", str(plain)]) == 0
     assert main(["energy", str(plain)]) == 2
     assert "--energy" in capsys.readouterr().err
+
+
+def test_eha_against_valve_control_on_the_case3_motion():
+    """docs/energy.md's claim: on the same motion and load the EHA turns more of
+    its input into work than the valve from a pressure-compensated supply, and
+    that more than the valve from a fixed pump with relief, whose largest sink is
+    the relief; every variant moves the same load (the same work to 2 %)."""
+    eff, work = {}, {}
+    for name, ctrl in [("case3-sine", "afsmc"), ("valve-cylinder-case3", "pid"),
+                       ("valve-cylinder-fixed-pump-case3", "pid")]:
+        led = _ledger(name, controller=ctrl).energy()
+        eff[name], work[name] = led.efficiency, led.delivered
+        if "fixed" in name:
+            assert led.loss_table()[0][:2] == ("relief", "relief")
+        if name.startswith("valve-cylinder-case3"):
+            assert led.loss_table()[0][:2] == ("valve", "throttling")
+    assert eff["case3-sine"] > eff["valve-cylinder-case3"] > eff["valve-cylinder-fixed-pump-case3"]
+    assert max(work.values()) == pytest.approx(min(work.values()), rel=0.02)

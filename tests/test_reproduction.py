@@ -223,7 +223,12 @@ def test_cli_reproduce_writes_every_promised_file(tmp_path, capsys):
             assert "range" not in c
     assert len(js["metrics"]) == sum(len(load_scenario(n)["compare"]) for n in paper.CASES)
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == len(FIGURES)
+    # the paper's figures and one Sankey of the energy ledger per run (docs/energy.md)
+    assert html.count("data:image/png;base64,") == len(FIGURES) + len(js["metrics"])
+    assert len(js["energy"]) == len(js["metrics"])
+    for e in js["energy"]:
+        lg = e["ledger"]
+        assert abs(lg["residual"]) <= 1e-4 * abs(lg["input"]), e["case"]
     assert "<script" not in html
     md = (out / "metrics.md").read_text()
     assert all(c.id in md for c in paper.CLAIMS)

@@ -156,7 +156,8 @@ def run_cases(cases: Sequence[str] | None = None, progress: bool = False) -> dic
     runs = {}
     for i, (name, ctrl) in enumerate(jobs, 1):
         t0 = time.perf_counter()
-        runs[(name, ctrl)] = simulate(load_scenario(name), ctrl)
+        # the energy ledger on: the same trajectory, bit for bit, and its Sankey in the report
+        runs[(name, ctrl)] = simulate(load_scenario(name), ctrl, energy=True)
         _log(progress, f"[run {i:2d}/{len(jobs)}] {name:22s} {ctrl:6s}"
                        f" {time.perf_counter() - t0:6.2f} s")
     return runs
@@ -254,6 +255,34 @@ def metrics_markdown(rows: list[dict], outcomes: list[paper.Outcome]) -> str:
               "`differs`: ehalab does not meet it.", "",
               paper.claims_markdown(outcomes)]
     return "\n".join(lines)
+
+
+def energy_figures(runs: dict, fig_dir: str | Path) -> list[dict]:
+    """The energy ledger of every run with one (docs/energy.md) and its Sankey diagram.
+
+    Parameters
+    ----------
+    runs : mapping
+        ``{(scenario_name, controller): Result}``.
+    fig_dir : str or Path
+        Directory of the figure files (``energy-CASE-CTRL.png``).
+
+    Returns
+    -------
+    list of dict
+        ``{"case", "controller", "file", "ledger"}`` (``ledger``: energy.json's content).
+    """
+    import matplotlib.pyplot as plt
+
+    out = []
+    for (name, ctrl), res in runs.items():
+        if res.ledger is None:
+            continue
+        led = res.energy()
+        path = Path(fig_dir) / f"energy-{name}-{ctrl}.png"
+        plt.close(led.sankey(path))
+        out.append({"case": name, "controller": ctrl, "file": str(path), "ledger": led.to_dict()})
+    return out
 
 
 def make_figures(runs: dict, fig_dir: str | Path, formats: Sequence[str] = ("png", "pdf"),
@@ -391,6 +420,7 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
         csv.append(str(res.to_csv(out / "runs" / f"{name}__{ctrl}.csv")))
     _log(progress, f"[csv] {len(csv)} files in {out / 'runs'}")
     figures = make_figures(runs, out / "figures", formats, dpi, progress)
+    energy = energy_figures(runs, out / "figures")
     rows = metrics_rows(runs)
     outcomes = paper.evaluate_all(runs, names, runner=range_runner(progress) if ranges else None)
     md = out / "metrics.md"
@@ -398,7 +428,7 @@ def reproduce(out_dir: str | Path = "reproduce-out", cases: Sequence[str] | None
     summary = {
         "ehalab": __version__, "python": platform.python_version(),
         "out_dir": str(out), "cases": names, "csv": csv, "figures": figures,
-        "metrics": rows, "claims": [o.to_dict() for o in outcomes],
+        "metrics": rows, "claims": [o.to_dict() for o in outcomes], "energy": energy,
         "claim_counts": paper.counts(outcomes), "headline": paper.headline(outcomes),
         "ranges_checked": bool(ranges),
         "regressions": [o.claim.id for o in outcomes if o.regression],

@@ -186,6 +186,10 @@ class Result:
         The largest line pressure p1, p2 (gauge) [Pa] over the run: the in-loop
         extremum over every accepted solver step, not only the samples (NaN for
         a plant FMU).
+    ledger : dict or None
+        The energy ledger's raw values (``simulate(..., energy=True)``): entry
+        (component, mechanism, kind, state function, doc) -> J; :meth:`energy`
+        makes the table.
     """
 
     data: dict[str, np.ndarray]
@@ -409,6 +413,8 @@ class Plant:
     ----------
     scenario : Scenario
         Validated scenario (plant, signals, sim and sensor keys are used).
+    energy : bool, optional
+        Keep the energy ledger (every component's energy entries as quadratures).
     """
 
     def __init__(self, scenario: Scenario, energy: bool = False):

@@ -190,12 +190,18 @@ class EnergyLedger:
 
 def _sankey(led: EnergyLedger, path, top: int):
     """Draw the ledger (see :meth:`EnergyLedger.sankey`)."""
+    import logging
+
     import matplotlib
 
     if path is not None:
         matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
     from matplotlib.sankey import Sankey
+
+    # Sankey fixes the limits of an equal-aspect axis: matplotlib logs that it
+    # adjusts the data limits instead, which is what we want
+    logging.getLogger("matplotlib.axes._base").setLevel(logging.ERROR)
 
     total = led.input
     outs = [("load (delivered)", led.delivered), ("stored", led.stored_change)]
