@@ -20,7 +20,8 @@ from ehalab.scenario import ScenarioError, list_scenarios
 from ehalab.simulate import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
-BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-drive", "eha-paper", "valve-cylinder"]
+BUNDLED = ["eha-accumulator", "eha-double-rod", "eha-drive", "eha-paper", "valve-cylinder",
+           "valve-cylinder-fixed-pump"]
 
 
 def _areas(v):
@@ -340,7 +341,8 @@ def test_studies_take_the_circuit_keys():
 
 @pytest.mark.parametrize("scenario", ["eha-paper-openloop", "eha-accumulator-openloop",
                                       "eha-double-rod-openloop", "valve-cylinder-openloop",
-                                      "eha-drive-openloop", "eha-drive-inductance"])
+                                      "eha-drive-openloop", "eha-drive-inductance",
+                                      "valve-cylinder-fixed-pump-openloop"])
 def test_component_transcription_matches_the_c_components(scenario):
     from ehalab.refcircuit import CircuitRHS
 

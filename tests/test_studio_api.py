@@ -282,6 +282,10 @@ def test_csv_parquet_png_svg_exports(client):
     r = client.post("/api/export/svg", json=body)
     assert r.status_code == 200 and b"<svg" in r.content[:1000]
     assert r.headers["content-type"].startswith("image/svg+xml")
+    # the energy ledger as a Sankey diagram (docs/energy.md)
+    r = client.post("/api/export/energy", json=body)
+    assert r.status_code == 200 and r.content[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "energy.png" in r.headers["content-disposition"]
 
 
 def test_figure_export_draws_the_robustness_band(client):

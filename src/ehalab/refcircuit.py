@@ -32,13 +32,15 @@ _LAYOUT = {
     "valve43": (["spool", "spool_rate"], [], False),
     "motor": (["omega", "z", "i"], ["e_el", "e_regen"], True),
     "shaft_pump": ([], ["vol", "vol_abs", "energy", "vol_drain"], False),
+    "speed_source": ([], [], False),
 }
 _PORTS = {"volume": ["n"], "tank": ["n"], "accumulator": ["n"], "supply": ["n"],
           "pump": ["a", "b", "shaft"], "servo": ["in", "out"], "mass": ["rod", "force"],
           "cylinder": ["a", "b", "rod"], "double_rod_cylinder": ["a", "b", "rod"],
           "pocv": ["line", "low", "pilot"], "check_valve": ["in", "out"],
           "relief": ["in", "out"], "orifice": ["a", "b"], "valve43": ["p", "t", "a", "b", "cmd"],
-          "motor": ["in", "shaft"], "shaft_pump": ["a", "b", "shaft", "drain"]}
+          "motor": ["in", "shaft"], "shaft_pump": ["a", "b", "shaft", "drain"],
+          "speed_source": ["out"]}
 
 
 def _s(z: float) -> float:
@@ -125,6 +127,8 @@ class CircuitRHS:
                 s[po["out"]] = y[ix[f"{name}_omega"]] if dynamic else uc
             elif cls == "motor":
                 v[po["shaft"]] = y[ix[f"{name}_omega"]]
+            elif cls == "speed_source":  # a shaft at a fixed speed (docs/energy.md)
+                s[po["out"]] = par["speed"]
         # flows, volumes, forces
         for cls, name, par, po in self.comps:
             if cls == "shaft_pump":

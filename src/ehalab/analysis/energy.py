@@ -175,8 +175,8 @@ class EnergyLedger:
 
         Parameters
         ----------
-        path : str or Path, optional
-            Also write the figure there (``.png``, ``.pdf`` or ``.svg``).
+        path : str, Path or binary file, optional
+            Also write the figure there (``.png``, ``.pdf`` or ``.svg``; a stream: PNG).
         top : int, optional
             Losses drawn one by one.
 
@@ -194,7 +194,7 @@ def _sankey(led: EnergyLedger, path, top: int):
 
     import matplotlib
 
-    if path is not None:
+    if path is not None and not hasattr(path, "write"):
         matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
     from matplotlib.sankey import Sankey
@@ -228,7 +228,9 @@ def _sankey(led: EnergyLedger, path, top: int):
     ax.set_title(f"{led.title}: where each joule goes (efficiency "
                  f"{100 * led.efficiency:.1f} %)" if led.title else "energy ledger", pad=34)
     fig.tight_layout()
-    if path is not None:
+    if hasattr(path, "write"):  # a binary stream (the studio's export): PNG
+        fig.savefig(path, format="png", dpi=110, bbox_inches="tight")
+    elif path is not None:
         from .._atomic import atomic_path
 
         with atomic_path(path) as tmp:

@@ -500,6 +500,22 @@ def run_file(req: Request, fmt: str) -> bytes:
         return p.read_bytes()
 
 
+def energy_file(req: Request) -> bytes:
+    """The first controller's energy ledger as a Sankey diagram (PNG; docs/energy.md)."""
+    from ..simulate import SimulationError, simulate
+
+    c = req.controllers[0]
+    try:
+        res = simulate(req.scenario, c, energy=True)
+    except SimulationError as exc:
+        raise StudioError(f"{c}: {exc}", status=422) from None
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    plt.close(res.energy().sankey(buf))
+    return buf.getvalue()
+
+
 def figure_file(req: Request, fmt: str, executor: Any = None) -> bytes:
     """The page's plots as a ``png`` or ``svg`` figure (matplotlib), with the pinned run
     (``req.pin``) and, when the request carries ``dists``, the robustness band (the same

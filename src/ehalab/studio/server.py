@@ -225,6 +225,7 @@ _EXPORTS = {
     "png": lambda st, r: (api.figure_file(r, "png", st.pool()), "image/png", f"{_stem(r)}.png"),
     "svg": lambda st, r: (api.figure_file(r, "svg", st.pool()), "image/svg+xml",
                           f"{_stem(r)}.svg"),
+    "energy": lambda st, r: (api.energy_file(r), "image/png", f"{_stem(r)}-energy.png"),
 }
 
 

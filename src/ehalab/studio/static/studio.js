@@ -481,6 +481,10 @@ async function exportAs(fmt) {
                      text: fmt === "toml" || fmt === "csv" || fmt === "svg" ? await blob.text() : null };
   const a = document.createElement("a");
   a.href = URL.createObjectURL(blob);
+  if (fmt === "energy") {  // shown on the page as well as saved
+    $("#energy-img").src = URL.createObjectURL(blob);
+    $("#energy").hidden = false;
+  }
   a.download = S.exports[fmt].name;
   document.body.appendChild(a);
   a.click();
