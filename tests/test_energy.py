@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab.scenario import list_scenarios
+from ehalab.model.scenario import list_scenarios
 
 SCENARIOS = list_scenarios()
 

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import ehalab
-from ehalab import metrics, studies
+from ehalab import studies
+from ehalab.analysis import metrics
 from ehalab.studies import _batch
 
 OVER = {"sim.duration": "3 s"}
@@ -84,7 +85,7 @@ def test_league_energies_are_physical(case):
     in stored energy + the hydraulic losses, each >= 0 (throttling, leakage,
     friction), so it is never below the work + the stored change (the ledger's,
     exact). The sampled trapezoid broke this for the paper's sign-law ASMC."""
-    from ehalab import bench
+    from ehalab.bench import league as bench
 
     for entry in bench.CONTROLLERS:
         if bench.not_applicable(entry.name, case):

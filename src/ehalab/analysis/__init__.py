@@ -1,2 +1,11 @@
-"""The analysis layer: metrics, summaries, linearisation, margins, accuracy,
-the energy ledger (issue 18 moves the flat modules here)."""
+"""The analysis layer: numbers about runs and models.
+
+``metrics`` (IAE ... step info, total variation, energy), ``summary`` (the summary that fits
+a scenario), ``linearize`` (the plant's Jacobian as a python-control ``StateSpace``),
+``margins`` (loop margins of the built-in controllers) and ``accuracy`` (every solver
+against the converged reference), ``energy`` (the energy ledger of a run: per
+component and mechanism, its balance, energy.json, the Sankey) and ``energy_cli`` (``ehalab
+energy``).
+
+May import: ``ehalab.sim``, ``ehalab.model`` and the package's utilities.
+"""

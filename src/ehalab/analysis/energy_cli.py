@@ -6,25 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-__all__ = ["add_cli", "ledger_of_run_file", "ledger_metadata"]
-
-#: the key of a run file's CSVW sidecar that holds its ledger
-META_KEY = "ehalab:energy"
-
-
-def ledger_metadata(res) -> dict:
-    """The ledger of a run as sidecar metadata (``{META_KEY: [entries]}``), or {}.
-
-    Parameters
-    ----------
-    res : Result
-        A run of :func:`ehalab.simulate` (with ``energy=True`` for a ledger).
-    """
-    if res.ledger is None:
-        return {}
-    return {META_KEY: [{"component": c, "mechanism": m, "kind": k, "state": s, "doc": d, "J": v}
-                       for (c, m, k, s, d), v in res.ledger.items()]}
-
+__all__ = ["add_cli", "ledger_of_run_file"]
 
 def ledger_of_run_file(path: str | Path):
     """The ledger a run file's sidecar carries (``ehalab run ... --energy -o run.csv``).
@@ -39,15 +21,16 @@ def ledger_of_run_file(path: str | Path):
     ValueError
         If the run file has no ledger.
     """
-    from ..runfile import sidecar_path
+    from ..sim.result import LEDGER_KEY
+    from ..sim.runfile import sidecar_path
     from .energy import EnergyLedger
 
     side = sidecar_path(path)
     meta = json.loads(side.read_text()) if side.exists() else {}
-    rows = meta.get(META_KEY)
+    rows = meta.get(LEDGER_KEY)
     if not rows:
         raise ValueError(f"{path}: the run has no energy ledger (its sidecar {side.name} has no "
-                         f"{META_KEY!r}): write it with `ehalab run ... --energy -o {Path(path).name}`"
+                         f"{LEDGER_KEY!r}): write it with `ehalab run ... --energy -o {Path(path).name}`"
                          ", or give the scenario: `ehalab energy SCENARIO -c CTRL`")
     entries = {(r["component"], r["mechanism"], r["kind"], r["state"], r["doc"]): r["J"]
                for r in rows}
@@ -55,7 +38,8 @@ def ledger_of_run_file(path: str | Path):
 
 
 def _cmd_energy(a: argparse.Namespace) -> int:
-    from ..simulate import check_output_path, simulate
+    from ..sim.result import check_output_path
+    from ..sim.simulate import simulate
 
     if a.output and Path(a.output).suffix.lower() not in (".json", ".csv"):
         raise ValueError(f"-o {a.output}: the ledger is written as .json or .csv")

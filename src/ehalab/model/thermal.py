@@ -41,7 +41,7 @@ def viscosity(grade: str, temperature: float) -> float:
     temperature : float
         Oil temperature [K].
     """
-    from .. import _core
+    from . import core as _core
 
     nu40, nu100 = ISO_VG[grade]
     return float(_core.lib.eha_walther_viscosity(nu40 * 1e-6, nu100 * 1e-6, float(temperature)))

@@ -2,7 +2,7 @@
 "the component library"), assembled from a circuit's netlist: the right-hand
 side of any circuit written from the documented equations, not from the C code,
 to cross-check the C components (tests/test_circuits.py) the way
-:func:`ehalab.refmodel.python_rhs` checks the paper circuit as a whole.
+:func:`ehalab.reference.refmodel.python_rhs` checks the paper circuit as a whole.
 
 Only the circuit's structure (the netlist) and the parameter values come from
 ehalab; the state layout follows the documented rule (dynamic states in
@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .circuit import Circuit
+from ..model.circuit import Circuit
 
 __all__ = ["CircuitRHS"]
 
@@ -83,7 +83,7 @@ class CircuitRHS:
                 comps.append((w[1], w[2], w[3], dict(zip(_PORTS[w[1]], w[4:], strict=True))))
             elif w and w[0] == "key":
                 keys[(w[1], w[2])] = w[3]
-        from .circuit import components
+        from ..model.circuit import components
 
         lib = components()
         self.comps = []
