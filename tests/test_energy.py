@@ -24,7 +24,9 @@ def _ledger(name, over=None, controller=None):
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_ledger_closes_at_default_settings(name):
-    led = _ledger(name).energy()
+    # a long duty cycle (30 min) over its first 2 min: the same motion, repeated
+    over = {"sim.duration": "120 s"} if ehalab.load_scenario(name)["sim.duration"] > 120 else {}
+    led = _ledger(name, over).energy()
     assert led.input > 0
     assert abs(led.residual) <= 1e-4 * abs(led.input), (led.residual, led.input)
 

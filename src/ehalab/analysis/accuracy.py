@@ -36,6 +36,8 @@ __all__ = ["CONVERGED_P", "CONVERGED_X", "APPROACH_S", "Accuracy", "bundled_case
 CONVERGED_X = 1e-8  # m: the two references agree to 0.01 um ...
 CONVERGED_P = 10.0  # Pa: ... and 1e-4 bar up to the horizon
 APPROACH_S = 2.0  # s: compared span of a chaotic run
+LONG_S = 100.0  # s: scenarios longer than this (eha-duty-cycle-30min: case3-sine's motion for
+#                 30 min) are left out; a dopri5 rtol 1e-10 reference of them takes minutes
 
 
 def bundled_cases() -> list[tuple[str, str]]:
@@ -46,6 +48,8 @@ def bundled_cases() -> list[tuple[str, str]]:
     cases = []
     for name in list_scenarios():
         sc = load_scenario(name)
+        if sc["sim.duration"] > LONG_S:  # a long duty cycle: its motion's 20 s case stands in
+            continue
         if sc["default_controller"] == "openloop":
             ctrls = ["openloop"]
         elif sc.circuit.name == "eha-paper":
