@@ -23,7 +23,10 @@ def test_every_bundled_circuit_has_a_step_and_a_sine_case():
     for case in bench.CASES:
         sc = load_scenario(case)
         got.setdefault(sc.circuit.name, set()).add(sc["reference.kind"])
-    assert set(got) == set(list_circuits())
+    # valve-cylinder-fixed-pump is valve-cylinder with another supply (the energy
+    # comparison of docs/energy.md): the same valve control, which the league runs on
+    # valve-cylinder; its supply changes the energy, not the tracking
+    assert set(got) == set(list_circuits()) - {"valve-cylinder-fixed-pump"}
     assert all(kinds == {"steps", "sine"} for kinds in got.values()), got
 
 
