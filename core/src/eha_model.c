@@ -357,11 +357,18 @@ static int build(eha_model *m, const pending_key *keys, int nkeys, const pending
         }
         if (pass == 1) m->n_flowop = m->n_op; /* the flows end here */
     }
-    m->n_enop = 0;
+    m->n_enop = m->n_lossop = 0;
     for (i = 0; i < m->n_comp; ++i) {
         const eha_comp_class *cl = eha_comp_get(m->comp[i].cls);
         m->cls[i] = cl;
-        if (cl->power) m->en_comp[m->n_enop++] = (unsigned char)i;
+        if (cl->power) {
+            m->en_comp[m->n_enop++] = (unsigned char)i;
+            for (k = 0; k < cl->n_energy; ++k)
+                if (cl->energy[k].kind == EHA_EN_LOSS) {
+                    m->loss_comp[m->n_lossop++] = (unsigned char)i;
+                    break;
+                }
+        }
         if (cl->check) m->check_comp[m->n_check++] = (unsigned char)i;
         if (cl->output) {
             m->outop[m->n_output].fn = cl->output;
@@ -648,8 +655,8 @@ static void ledger_powers(const eha_model *m, const eha_eval *e, const double *y
     int i, k;
     double pw[EHA_MAXENERGY], loss = 0.0;
     if (m->ledger == 2) { /* the losses' sum only (the thermal model's heat) */
-        for (i = 0; i < m->n_enop; ++i) {
-            const eha_inst *c = &m->comp[m->en_comp[i]];
+        for (i = 0; i < m->n_lossop; ++i) {
+            const eha_inst *c = &m->comp[m->loss_comp[i]];
             const eha_comp_class *cl = m->cls[c->idx];
             for (k = 0; k < cl->n_energy; ++k) pw[k] = 0.0;
             cl->power(c, e, y, dy, pw);

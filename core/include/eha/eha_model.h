@@ -45,8 +45,9 @@ typedef struct eha_model {
      * quadratures and count in n_state only while it is on */
     int n_base, n_ledger, ledger, thermal;
     double visc_ratio, beta_ratio;      /* the oil's temperature (eha_model_set_temperature) */
-    int n_enop;
-    unsigned char en_comp[EHA_MAXCOMP]; /* components with a power callback */
+    int n_enop, n_lossop;
+    unsigned char en_comp[EHA_MAXCOMP];   /* components with a power callback */
+    unsigned char loss_comp[EHA_MAXCOMP]; /* ... of which those with a loss entry (heat) */
     unsigned char ledger_comp[EHA_MAXSTATE], ledger_k[EHA_MAXSTATE]; /* each slot's component, entry */
     int ready;                          /* parameters set and valid */
     eha_inst comp[EHA_MAXCOMP];
