@@ -104,35 +104,9 @@ def _signal_keys(prefix: str, unit: str, what: str) -> list[Key]:
 
 def _thermal_keys() -> list[Key]:
     """The lumped thermal model's keys (docs/energy.md, "heat"; ehalab.model.thermal)."""
-    from .thermal import ISO_VG, THERMAL_MODELS
+    from .thermal import THERMAL_KEYS
 
-    return [
-        Key("plant.thermal.model", "", "isothermal", None, None,
-            "isothermal (viscosity and bulk modulus fixed: today's model) | lumped (one oil "
-            "temperature node heated by every loss of the energy ledger, column T_oil)", "str",
-            THERMAL_MODELS),
-        Key("plant.thermal.heat_capacity", "J/K", 5000.0, 1.0, 1e9,
-            "heat capacity of the oil and the metal it wets (2 L of oil and ~5 kg of steel)"),
-        Key("plant.thermal.convection", "W/K", 3.0, 0.0, 1e7,
-            "heat transfer to ambient h A (natural convection ~10 W/(m^2 K) over ~0.3 m^2)"),
-        Key("plant.thermal.ambient_temperature", "K", 293.15, 1.0, 1000.0,
-            "ambient temperature (K or degC)"),
-        Key("plant.thermal.initial_temperature", "K", 313.15, 1.0, 1000.0,
-            "oil temperature at t = 0 (K or degC)"),
-        Key("plant.thermal.cooler_conductance", "W/K", 0.0, 0.0, 1e7,
-            "optional cooler: extra heat transfer to ambient while it is on (0 = none)"),
-        Key("plant.thermal.cooler_on_temperature", "K", 333.15, 1.0, 1000.0,
-            "the cooler's thermostat: on above this oil temperature"),
-        Key("plant.thermal.reference_temperature", "K", 313.15, 1.0, 1000.0,
-            "temperature at which the circuit's viscous parameters (leakage, viscous friction) "
-            "and bulk modulus hold"),
-        Key("plant.fluid.viscosity_grade", "", "VG46", None, None,
-            "ISO VG grade of the oil: its viscosity against temperature (Walther, ASTM D341)",
-            "str", tuple(ISO_VG)),
-        Key("plant.fluid.bulk_modulus_temperature_coefficient", "1/K", 0.005, 0.0, 0.05,
-            "relative fall of the bulk modulus per kelvin above the reference temperature "
-            "(lumped thermal model only)"),
-    ]
+    return [Key(*row) for row in THERMAL_KEYS]
 
 
 def schema(circuit: str | Circuit = DEFAULT_CIRCUIT) -> dict[str, Key]:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["ISO_VG", "THERMAL_MODELS", "thermal_vector", "viscosity"]
+__all__ = ["ISO_VG", "THERMAL_MODELS", "THERMAL_KEYS", "thermal_vector", "viscosity"]
 
 #: the thermal models: "isothermal" (viscosity and bulk modulus at their
 #: reference values, no temperature state) or "lumped" (one oil node)
@@ -27,6 +27,37 @@ ISO_VG: dict[str, tuple[float, float]] = {
     "VG15": (15.0, 3.6), "VG22": (22.0, 4.3), "VG32": (32.0, 5.4), "VG46": (46.0, 6.8),
     "VG68": (68.0, 8.7), "VG100": (100.0, 11.1),
 }
+
+
+#: the thermal model's scenario keys: (key, SI unit, default, lo, hi, doc, kind, choices),
+#: the fields of :class:`ehalab.model.scenario.Key`
+THERMAL_KEYS: list[tuple] = [
+    ("plant.thermal.model", "", "isothermal", None, None,
+        "isothermal (viscosity and bulk modulus fixed: today's model) | lumped (one oil "
+        "temperature node heated by every loss of the energy ledger, column T_oil)", "str",
+        THERMAL_MODELS),
+    ("plant.thermal.heat_capacity", "J/K", 5000.0, 1.0, 1e9,
+        "heat capacity of the oil and the metal it wets (2 L of oil and ~5 kg of steel)"),
+    ("plant.thermal.convection", "W/K", 3.0, 0.0, 1e7,
+        "heat transfer to ambient h A (natural convection ~10 W/(m^2 K) over ~0.3 m^2)"),
+    ("plant.thermal.ambient_temperature", "K", 293.15, 1.0, 1000.0,
+        "ambient temperature (K or degC)"),
+    ("plant.thermal.initial_temperature", "K", 313.15, 1.0, 1000.0,
+        "oil temperature at t = 0 (K or degC)"),
+    ("plant.thermal.cooler_conductance", "W/K", 0.0, 0.0, 1e7,
+        "optional cooler: extra heat transfer to ambient while it is on (0 = none)"),
+    ("plant.thermal.cooler_on_temperature", "K", 333.15, 1.0, 1000.0,
+        "the cooler's thermostat: on above this oil temperature"),
+    ("plant.thermal.reference_temperature", "K", 313.15, 1.0, 1000.0,
+        "temperature at which the circuit's viscous parameters (leakage, viscous friction) "
+        "and bulk modulus hold"),
+    ("plant.fluid.viscosity_grade", "", "VG46", None, None,
+        "ISO VG grade of the oil: its viscosity against temperature (Walther, ASTM D341)",
+        "str", tuple(ISO_VG)),
+    ("plant.fluid.bulk_modulus_temperature_coefficient", "1/K", 0.005, 0.0, 0.05,
+        "relative fall of the bulk modulus per kelvin above the reference temperature "
+        "(lumped thermal model only)"),
+]
 
 
 def viscosity(grade: str, temperature: float) -> float:
