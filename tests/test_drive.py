@@ -38,7 +38,9 @@ def test_eha_drive_interface():
               "bus_voltage", "speed_bandwidth"):
         assert f"plant.motor.{k}" in sc.values
     assert "plant.pump.hydromechanical_efficiency" in sc.values
-    names = ehalab.scenario.list_scenarios()
+    from ehalab.model.scenario import list_scenarios
+
+    names = list_scenarios()
     assert {"eha-drive-openloop", "eha-drive-step", "eha-drive-sine"} <= set(names)
 
 

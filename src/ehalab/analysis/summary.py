@@ -15,8 +15,11 @@
 - anything else: IAE, RMSE and max ``|e|`` over the run.
 
 Every kind adds the control effort (total variation of u), the pump's
-hydraulic energy where the run has it (exact: the solver's quadrature) and the
-peak line pressure (the in-loop extremum over every solver step).
+hydraulic energy where the run has it (exact: the solver's quadrature), the
+peak line pressure (the in-loop extremum over every solver step), and a run that
+cavitates its cavities (:func:`ehalab.sim.runwarnings.run_warnings` gives the same as
+warnings: which line, for how long, the largest cavity; an accumulator that ran empty or
+full).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..sim.runwarnings import cavities
 from . import metrics
 
 __all__ = ["Summary", "summarize", "steady_window_start", "step_segments", "step_results"]
@@ -238,4 +242,9 @@ def summarize(res) -> Summary:
     peak = getattr(res, "peak_pressure", math.nan)
     if math.isfinite(peak):
         s.add("peak_pressure", peak, "Pa", "peak pressure", 1e-5, "bar")
+    for col, largest, _t_max, dur in cavities(d):
+        s.add(f"cavity_max_{col}", largest, "m**3", f"cavitation ({col}): largest cavity", 1e6,
+              "cm^3")
+        s.add(f"cavity_time_{col}", dur, "s", f"cavitation ({col}) time")
     return s
+
