@@ -111,6 +111,9 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[4] = y[c->s0] + c->p[P_ATM] > c->p[RMAX] * (c->p[P0] + c->p[P_ATM]) ? 1.0 : 0.0;
 }
 
+static const eha_energy_desc energy[] = {
+    {"gas", EHA_EN_STORED, 0, "int p Q_in dt: oil pushed into it against its pressure (gas compression and its port's oil)"}};
+
 const eha_comp_class eha_comp_accumulator = {
     .name = "accumulator",
     .doc = "gas-charged accumulator (polytropic gas, pre-charge), the circuit's low-pressure reference",
@@ -122,4 +125,5 @@ const eha_comp_class eha_comp_accumulator = {
     .defines = 1, .is_reference = 1,
     .setup = setup, .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_node_power,
 };

@@ -145,6 +145,9 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[2] = y[c->s0 + 1] > 0.0 ? y[c->s0 + 1] : 0.0;
 }
 
+static const eha_energy_desc energy[] = {
+    {"compression", EHA_EN_STORED, 0, "int p (Q_in - dV/dt) dt: work compressing the oil and opening the vapour cavity"}};
+
 const eha_comp_class eha_comp_cavity_volume = {
     .name = "cavity_volume",
     .doc = "hydraulic volume node with a vapour cavity: conserves the oil through cavitation",
@@ -156,4 +159,5 @@ const eha_comp_class eha_comp_cavity_volume = {
     .defines = 1,
     .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_node_power,
 };

@@ -55,7 +55,7 @@ EHA_NOINLINE static int flows_fill(const eha_inst *c, eha_eval *e, double *dy)
 {
     int a = c->node[0], b = c->node[1];
     double dp = e->p[a] - e->p[b], w = e->s[c->node[2]];
-    double q = fill(c, e, w, NULL, NULL, NULL) * c->d[0] * w - c->p[CL] * dp;
+    double q = fill(c, e, w, NULL, NULL, NULL) * c->d[0] * w - c->p[CL] / e->visc_ratio * dp; /* laminar: 1 / viscosity */
     e->q[a] += q;
     e->q[b] -= q;
     dy[c->q0] = q;
@@ -71,7 +71,7 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     (void)y;
     if (c->d[1] > 0.0) return flows_fill(c, e, dy);
     dp = e->p[a] - e->p[b];
-    q = c->d[0] * e->s[c->node[2]] - c->p[CL] * dp;
+    q = c->d[0] * e->s[c->node[2]] - c->p[CL] / e->visc_ratio * dp; /* laminar: 1 / viscosity */
     e->q[a] += q;
     e->q[b] -= q;
     dy[c->q0] = q;
@@ -88,8 +88,8 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     int a = c->node[0], b = c->node[1], ks = eha_jac_col(J, c->node[2]);
     (void)y;
     if (c->d[1] > 0.0) { jacobian_fill(c, e, J); return; }
-    eha_jac_pass(J, b, a, a, -c->p[CL]);
-    eha_jac_pass(J, b, a, b, c->p[CL]);
+    eha_jac_pass(J, b, a, a, -c->p[CL] / e->visc_ratio);
+    eha_jac_pass(J, b, a, b, c->p[CL] / e->visc_ratio);
     if (ks >= 0) {
         J->dq[a][ks] += c->d[0];
         J->dq[b][ks] -= c->d[0];
@@ -102,8 +102,8 @@ EHA_NOINLINE static void jacobian_fill(const eha_inst *c, const eha_eval *e, eha
     int a = c->node[0], b = c->node[1], ks = eha_jac_col(J, c->node[2]);
     double fl, fpa, fpb, fw, w = e->s[c->node[2]];
     fl = fill(c, e, w, &fpa, &fpb, &fw);
-    eha_jac_pass(J, b, a, a, -c->p[CL] + fpa * c->d[0] * w);
-    eha_jac_pass(J, b, a, b, c->p[CL] + fpb * c->d[0] * w);
+    eha_jac_pass(J, b, a, a, -c->p[CL] / e->visc_ratio + fpa * c->d[0] * w);
+    eha_jac_pass(J, b, a, b, c->p[CL] / e->visc_ratio + fpb * c->d[0] * w);
     if (ks >= 0) {
         J->dq[a][ks] += (fl + fw * w) * c->d[0];
         J->dq[b][ks] -= (fl + fw * w) * c->d[0];
@@ -119,6 +119,19 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[3] = y[c->q0 + 2];
 }
 
+static const eha_energy_desc energy[] = {
+    {"shaft", EHA_EN_INPUT, 0, "(D / 2 pi) omega (p_a - p_b): the shaft power at the ideal torque D dp / 2 pi"},
+    {"volumetric", EHA_EN_LOSS, 0, "((D / 2 pi) omega - Q) (p_a - p_b): slip and leakage (negative while motoring: the constant eta_v law)"}};
+
+static void power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    double dp = e->p[c->node[0]] - e->p[c->node[1]];
+    double qi = c->p[DISP] / (2.0 * 3.14159265358979323846) * e->s[c->node[2]];
+    (void)y;
+    pw[0] = qi * dp;
+    pw[1] = (qi - dy[c->q0]) * dp;
+}
+
 const eha_comp_class eha_comp_pump = {
     .name = "pump",
     .doc = "fixed-displacement bidirectional pump with volumetric efficiency and laminar leakage",
@@ -127,4 +140,5 @@ const eha_comp_class eha_comp_pump = {
     .quads = quads, .n_quads = 3,
     .outputs = outputs, .n_outputs = 4,
     .setup = setup, .flows = flows, .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 2, .power = power,
 };

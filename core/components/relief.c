@@ -58,6 +58,8 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     eha_jac_pass_dp(J, c, q[GLEAK] + gd * eha_smoothstep(z) + gd * eha_smoothstep_d(z) / q[TR] * dp);
 }
 
+static const eha_energy_desc energy[] = {{"relief", EHA_EN_LOSS, 0, "Q dp across the relief valve"}};
+
 const eha_comp_class eha_comp_relief = {
     .name = "relief",
     .doc = "pressure relief valve (behind a springless check valve)",
@@ -66,4 +68,5 @@ const eha_comp_class eha_comp_relief = {
     .quads = eha_check_valve_quads, .n_quads = 1,
     .outputs = eha_check_valve_outputs, .n_outputs = 2,
     .setup = setup, .flows = flows, .output = eha_flow_output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_pass_power,
 };

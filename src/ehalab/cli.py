@@ -49,7 +49,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
             mapping = dict(m.split("=", 1) for m in (a.map or []))
             res = simulate(sc, a.controller, plant=a.plant_fmu, mapping=mapping or None)
         else:
-            res = simulate(sc, a.controller)
+            res = simulate(sc, a.controller, energy=a.energy)
     except KeyboardInterrupt as exc:  # Ctrl-C: keep what was computed, beside -o, marked
         partial = getattr(exc, "partial", None)
         if a.output and partial is not None and len(partial.t):
@@ -67,6 +67,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
         print(f"({len(res.t)} samples computed and not kept: -o run.csv, .parquet or .mat writes "
               "them, --plot draws them)")
     print(res.summary())
+    if a.energy:
+        print(res.energy())
     if a.plot is not None:
         _plot_out(res.data, None, a.plot or None, f"{sc.name} / {res.controller}")
     return 0
@@ -173,6 +175,8 @@ def _add_run(sub) -> None:
     p.add_argument("--replay", metavar="DATA",
                    help="drive the plant open loop with the command u (and force f_ext) recorded "
                         "in DATA (.csv / .parquet), from its first sample's state")
+    p.add_argument("--energy", action="store_true",
+                   help="keep and print the energy ledger (also into the run file's sidecar)")
     p.add_argument("--map", action="append", metavar="SIGNAL=FMUVAR",
                    help="FMU variable for an ehalab signal (with --plant-fmu); with --replay "
                         "COLUMN=SIGNAL[UNIT] for a foreign data file (pos_mm=x[mm])")
@@ -216,7 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--debug", action="store_true",
                     help="show the whole traceback of an error (also EHALAB_DEBUG=1)")
     for mod in ("model.circuit", "model.drawing", "paper.reproduce", "fmi.export", "studies",
-                "bench.league", "analysis.linearize", "example", "analysis.fit_cli", "analysis.excite"):
+                "bench.league", "analysis.linearize", "example", "analysis.fit_cli", "analysis.excite",
+                "analysis.energy_cli"):
         try:
             m = __import__(f"ehalab.{mod}", fromlist=["add_cli"])
         except ImportError:

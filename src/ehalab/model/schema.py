@@ -11,6 +11,7 @@ from typing import Any
 
 from . import core as _core
 from .circuit import DEFAULT_CIRCUIT, Circuit, load_circuit
+from .thermal import THERMAL_KEYS
 
 __all__ = ["Key", "ScenarioError", "schema", "circuit_schema", "reference_markdown",
            "BUILTIN_CONTROLLERS", "SOLVERS", "REMOVED_SOLVERS"]
@@ -140,6 +141,7 @@ def _schema_list(circ: Circuit) -> list[Key]:
             "position-sensor quantisation step (0 = none)"),
         Key("sensor.seed", "", 1, 0, 2**63, "seed of the sensor-noise generator", "int"),
     ]
+    keys += [Key(*row) for row in THERMAL_KEYS]  # the lumped thermal model (docs/energy.md)
     keys += _signal_keys("reference", "m", "position reference x_ref")
     keys += _signal_keys("load", "N", "external force F opposing extension (eq. 1)")
     keys += _signal_keys("command", cmd_unit, cmd_doc)

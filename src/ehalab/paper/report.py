@@ -207,7 +207,7 @@ def _case_section(c, summary: dict, outcomes: list, base: Path, embed: bool) -> 
                      f"src='{_img(png, embed, base)}'><figcaption>Paper figure "
                      f"{escape(f['number'])}: {escape(f['title'])}{link}</figcaption>"
                      "</figure>")
-    parts.append("</div>")
+    parts += _energy_figures(summary, c.scenario, embed, base) + ["</div>"]
     return parts
 
 
@@ -286,6 +286,22 @@ def render(summary: dict, outcomes: list[paper.Outcome], table: list[list[str]],
                  "listed in <code>ehalab.paper</code> and docs/paper-reproduction.md.</footer>")
     parts.append("</main></body></html>")
     return "\n".join(parts)
+
+
+def _energy_figures(summary: dict, case: str, embed: bool, base: Path) -> list[str]:
+    """The Sankey of each run of a case's energy ledger (docs/energy.md), as figures."""
+    out = []
+    for e in summary.get("energy", []):
+        if e["case"] != case:
+            continue
+        lg = e["ledger"]
+        out.append(f"<figure><img alt='energy ledger, {escape(e['controller'])}' "
+                   f"src='{_img(e['file'], embed, base)}'><figcaption>Where each joule "
+                   f"goes, {escape(e['controller'])}: {lg['input']:.4g} J in, "
+                   f"{lg['delivered']:.4g} J to the load, {lg['losses']:.4g} J lost "
+                   f"(the energy ledger, docs/energy.md; residual "
+                   f"{lg['residual']:.2g} J)</figcaption></figure>")
+    return out
 
 
 def write_report(path: str | Path, summary: dict, outcomes: list[paper.Outcome],

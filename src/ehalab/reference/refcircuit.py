@@ -33,13 +33,15 @@ _LAYOUT = {
     "valve43": (["spool", "spool_rate"], [], False),
     "motor": (["omega", "z", "i"], ["e_el", "e_regen"], True),
     "shaft_pump": ([], ["vol", "vol_abs", "energy", "vol_drain"], False),
+    "speed_source": ([], [], False),
 }
 _PORTS = {"volume": ["n"], "cavity_volume": ["n"], "tank": ["n"], "accumulator": ["n"], "supply": ["n"],
           "pump": ["a", "b", "shaft"], "servo": ["in", "out"], "mass": ["rod", "force"],
           "cylinder": ["a", "b", "rod"], "double_rod_cylinder": ["a", "b", "rod"],
           "pocv": ["line", "low", "pilot"], "check_valve": ["in", "out"],
           "relief": ["in", "out"], "orifice": ["a", "b"], "valve43": ["p", "t", "a", "b", "cmd"],
-          "motor": ["in", "shaft"], "shaft_pump": ["a", "b", "shaft", "drain"]}
+          "motor": ["in", "shaft"], "shaft_pump": ["a", "b", "shaft", "drain"],
+          "speed_source": ["out"]}
 
 
 def _s(z: float) -> float:
@@ -122,7 +124,7 @@ class CircuitRHS:
             else:
                 self._actuator_flows(comp, y, dy, p, x, v, s, q, qd, vol, force)
         for comp in self.comps:  # states that integrate the sums
-            self._integrate(comp, dy, p, v, s, q, qd, vol, force)
+            self._integrate(comp, dy, p, v, s, q, qd, vol, force, y)
         return dy
 
     def _potential(self, comp, y, p, x, v, s) -> None:
@@ -142,6 +144,10 @@ class CircuitRHS:
             uc = min(max(s[po["in"]], -par["max_speed"]), par["max_speed"])
             dynamic = par["natural_frequency"] > 0 or par["time_constant"] > 0
             s[po["out"]] = y[ix[f"{name}_omega"]] if dynamic else uc
+        elif cls == "motor":
+            v[po["shaft"]] = y[ix[f"{name}_omega"]]
+        elif cls == "speed_source":  # a shaft at a fixed speed (docs/energy.md)
+            s[po["out"]] = par["speed"]
 
     def _actuator_flows(self, comp, y, dy, p, x, v, s, q, qd, vol, force) -> None:
         cls, name, par, po = comp
@@ -251,7 +257,7 @@ class CircuitRHS:
             dy[ix[f"{name}_spool"]] = sd
             dy[ix[f"{name}_spool_rate"]] = wn * wn * (cmd - sp) - 2 * par["damping_ratio"] * wn * sd
 
-    def _integrate(self, comp, dy, p, v, s, q, qd, vol, force) -> None:
+    def _integrate(self, comp, dy, p, v, s, q, qd, vol, force, y) -> None:
         cls, name, par, po = comp
         ix = self.index
         if cls == "volume":
@@ -289,6 +295,9 @@ class CircuitRHS:
         elif cls == "supply":
             qs = -q.get(po["n"], 0.0)
             dy[ix[f"{name}_vol"]], dy[ix[f"{name}_energy"]] = qs, qs * par["pressure"]
+        elif cls == "motor":
+            _motor(par, po, y, dy, s, force.get(po["shaft"], 0.0),
+                   [ix[f"{name}_{k}"] for k in ("omega", "z", "i", "e_el", "e_regen")])
         elif cls == "mass":
             n = po["rod"]
             dy[ix[f"{name}_x"]] = v[n]

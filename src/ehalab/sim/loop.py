@@ -190,5 +190,8 @@ class Loop:
         return self._result(out, n, scenario)
 
     def _result(self, out: np.ndarray, n: int, scenario: Scenario) -> Result:
+        make = getattr(self.plant, "result", None)  # the C plant: its peak and ledger too
+        if make is not None:
+            return make(out, n, self.label)
         return Result(columns_of(out, n, self.plant.columns), scenario, self.label,
                       self.plant.stats())

@@ -67,17 +67,28 @@ class Plant:
     ----------
     scenario : Scenario
         Validated scenario (plant, signals, sim and sensor keys are used).
+    energy : bool, optional
+        Keep the energy ledger (every component's energy entries as quadratures).
     """
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, energy: bool = False):
+        from ..model.thermal import thermal_vector
+
         v = scenario.values
         self.scenario = scenario
         self.model = scenario.circuit.model
-        #: result columns of this circuit
-        self.columns = self.model.columns
+        th = thermal_vector(v)
+        #: the energy ledger is on (the lumped thermal model alone keeps only the
+        #: losses' sum, its heat)
+        self.energy = bool(energy)
+        #: result columns of this circuit (and T_oil with the lumped thermal model)
+        self.columns = self.model.columns + (["T_oil"] if th is not None else [])
         #: names of the dynamic states (the order of the core's state vector)
         self.state_names = self.model.state_names[: self.model.n_dyn]
-        self._plant = self.model.instance(scenario.plant_vector())
+        #: the core's state count (the ledger's slots follow the quadratures)
+        self.n_state = self.model.n_state + (len(self.model.ledger) if self.energy else
+                                             (1 if th is not None else 0))
+        self._plant = self.model.instance(scenario.plant_vector(), self.energy, th is not None)
         self._solver = _core.buffer(1)
         rc = _core.lib.eha_solver_init(self._solver, SOLVERS[v["sim.solver"]], v["sim.step"],
                                        v["sim.rtol"])
@@ -93,6 +104,12 @@ class Plant:
             raise ValueError(f"reference/load/command signal: {_core.status_name(rc)}")
         _core.lib.eha_sim_set_sensor(self._sim, v["sensor.position_noise"],
                                      v["sensor.position_quantum"], int(v["sensor.seed"]))
+        if th is not None:
+            tv = np.array(th, dtype=float)
+            rc = _core.lib.eha_sim_set_thermal(self._sim, _core.dptr(tv))
+            if rc:
+                raise ValueError(f"plant.thermal.*: {_core.status_name(rc)} (heat_capacity > 0, "
+                                 "convection and cooler_conductance >= 0, temperatures > 0 K)")
         self.n_samples = int(round(v["sim.duration"] / self.ts)) + 1
         # the pump-speed limit; a circuit without a servo limits its command itself
         self.u_max = v.get("plant.servo.max_speed", math.inf)
@@ -104,10 +121,45 @@ class Plant:
         return self._sim
 
     def state(self) -> np.ndarray:
-        """Full state vector (dynamic states then quadratures)."""
-        y = np.zeros(self.model.n_state)
-        _core.lib.eha_sim_state(self._sim, _core.dptr(y), self.model.n_state)
+        """Full state vector (dynamic states, quadratures, then the ledger's slots)."""
+        y = np.zeros(self.n_state)
+        _core.lib.eha_sim_state(self._sim, _core.dptr(y), self.n_state)
         return y
+
+    def ledger(self) -> np.ndarray | None:
+        """The energy ledger so far [J], one value per entry of the model's
+        ``ledger`` table (integrals from t0; state functions as their change),
+        or None when the ledger is off."""
+        if not self.energy:
+            return None
+        en = np.zeros(len(self.model.ledger))
+        rc = _core.lib.eha_sim_ledger(self._sim, _core.dptr(en), len(en))
+        return en if rc == 0 else None
+
+    def peak_pressure(self) -> float:
+        """The largest line pressure (p1, p2, gauge) so far [Pa], over every
+        recorded sample and every accepted solver step between them."""
+        return float(_core.lib.eha_sim_peak_pressure(self._sim))
+
+    def result(self, out: np.ndarray, n: int, label: str) -> Result:
+        """The first ``n`` rows of ``out`` as a :class:`Result` with this plant's
+        statistics, in-loop peak pressure and (when kept) energy ledger.
+
+        Parameters
+        ----------
+        out : ndarray
+            The rows recorded.
+        n : int
+            How many of them are done.
+        label : str
+            Controller label.
+        """
+        data = {name: out[:n, i].copy() for i, name in enumerate(self.columns)}
+        res = Result(data, self.scenario, label, self.stats(), self.peak_pressure())
+        en = self.ledger()
+        if en is not None:
+            res.ledger = dict(zip(self.model.ledger, en.tolist(), strict=True))
+        return res
 
     def time(self) -> float:
         """Time of the current sample [s]."""
