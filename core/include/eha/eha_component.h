@@ -196,7 +196,7 @@ static inline void eha_pass_flow(const eha_inst *c, eha_eval *e, double flow, do
 #define EHA_VALVE_LAW_PARAMS \
     {".flow_law", "", 0.0, 0.0, 1.0, "0: laminar, flow = G dp (the paper's); 1: turbulent, the same flow at the rated pressure drop and sqrt(dp) above the laminar transition"}, \
     {".rated_pressure_drop", "Pa", 1.5e5, 1.0, 1e9, "pressure drop at which the turbulent law passes the laminar conductance's flow G dp_r (24 L/min at 1.5 bar)"}, \
-    {".laminar_transition", "Pa", 5e3, 1.0, 1e8, "pressure drop below which the turbulent law turns laminar (regularisation)"}
+    {".laminar_transition", "Pa", 3e4, 1.0, 1e8, "pressure drop below which the turbulent law turns laminar (regularisation; 0.3 bar keeps rk4 at 1e-5 s stable)"}
 double eha_orifice_flow(double k, double dp, double tr);
 double eha_orifice_flow_d(double k, double dp, double tr);
 /* the flow law of the check valve, the relief and the POCV (docs/model.md [M5c]):
