@@ -24,8 +24,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import shutil
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -37,8 +39,14 @@ from ._lock import LOCK_NAME, StudyLock
 __all__ = ["ResultStore", "read_results", "StudyExistsError", "CorruptPartError",
            "SERIES_DIR", "FORMAT"]
 
-FORMAT = 2
+FORMAT = 3  # 3: every part carries its study's digest (``ehalab.study`` metadata)
 SERIES_DIR = "_series"
+#: the key of a part's Parquet metadata that holds its study's digest
+STUDY_KEY = b"ehalab.study"
+#: largest ``_study.json`` read (a study's spec and identity are kilobytes)
+MAX_META = 16 * 2**20
+#: largest part read (a batch of at most a few hundred runs, series included)
+MAX_PART = 4 * 2**30
 _PART = re.compile(r"^part-(\d{10})-(\d{10})-(\d+)-([0-9a-f]{16})\.parquet$")
 
 
@@ -75,23 +83,79 @@ def _corrupt(path: Path, why: str) -> CorruptPartError:
         f"(rm '{path}') and run again with --resume; {runs} will be run again")
 
 
-def _read_part(path: Path, columns: list[str] | None = None):
-    """Read and verify one part: name digest, page checksums, structure."""
+def read_regular(path: Path, limit: int) -> bytes:
+    """The bytes of ``path`` if it is a regular file (not a symbolic link, FIFO or
+    device: those could hang the reader or read another file) of at most ``limit``
+    bytes; ``OSError`` otherwise."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0))
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise OSError(f"{path}: not a regular file")
+        if st.st_size > limit:
+            raise OSError(f"{path}: {st.st_size:,} bytes, the limit is {limit:,}")
+        chunks, n = [], 0
+        while True:
+            b = os.read(fd, min(1 << 24, limit + 1 - n))
+            if not b:
+                break
+            chunks.append(b)
+            n += len(b)
+            if n > limit:
+                raise OSError(f"{path}: more than {limit:,} bytes")
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+def _read_part(path: Path, columns: list[str] | None = None, study: str | None = None):
+    """Read and verify one part: name digest, page checksums, structure, and
+    (``study``) that it was written by the study of that digest."""
     pa, pq = _pa()
     m = _PART.match(path.name)
     if not m:
         raise _corrupt(path, "not a part name this store writes (part-FIRST-LAST-N-SHA.parquet)")
     try:
-        data = path.read_bytes()
+        data = read_regular(path, MAX_PART)
     except OSError as exc:
         raise _corrupt(path, f"cannot be read ({exc})") from None
     if _sha(data) != m[4]:
         raise _corrupt(path, f"its SHA-256 starts {_sha(data)}, its name says {m[4]}")
     try:
-        return pq.read_table(pa.BufferReader(data), columns=columns,
-                             page_checksum_verification=True)
+        table = pq.read_table(pa.BufferReader(data), columns=columns,
+                              page_checksum_verification=True)
     except (OSError, ValueError, pa.ArrowException) as exc:
         raise _corrupt(path, f"unreadable Parquet ({exc})") from None
+    if study is not None:
+        own = (table.schema.metadata or {}).get(STUDY_KEY, b"").decode(errors="replace")
+        if own != study:
+            raise CorruptPartError(
+                f"{path}: this part belongs to another study (its study digest is "
+                f"{own[:16] or 'missing'}, this study's is {study[:16]}): it was copied in. "
+                f"Delete it (rm '{path}') and run again with --resume; runs "
+                f"{int(m[1])}..{int(m[2])} will be run again")
+    return table
+
+
+def read_meta(meta: Path) -> dict:
+    """A study's ``_study.json`` as a dict (a regular file of at most
+    :data:`MAX_META` bytes holding a JSON object), else ``CorruptPartError``
+    naming the file."""
+    try:
+        old = json.loads(read_regular(meta, MAX_META))
+    except (OSError, ValueError, RecursionError) as exc:
+        raise CorruptPartError(f"{meta}: unreadable ({exc}); the study cannot be resumed: "
+                               "--overwrite or another -o") from None
+    if not isinstance(old, dict):
+        raise CorruptPartError(f"{meta}: holds {type(old).__name__} {_brief(old)}, not a "
+                               "study's description (a JSON object); the study cannot be "
+                               "resumed: --overwrite or another -o")
+    return old
+
+
+def _brief(v: Any) -> str:
+    s = json.dumps(v)
+    return s if len(s) <= 40 else s[:37] + "..."
 
 
 class ResultStore:
@@ -189,11 +253,7 @@ class ResultStore:
     def _check_same(self, meta: Path) -> None:
         from ._identity import differences
 
-        try:
-            old = json.loads(meta.read_text())
-        except (OSError, ValueError) as exc:
-            raise CorruptPartError(f"{meta}: unreadable ({exc}); the study cannot be resumed: "
-                                   "--overwrite or another -o") from None
+        old = read_meta(meta)
         if old.get("format") != FORMAT:
             raise ValueError(f"{self.path}: written by another ehalab version (format "
                              f"{old.get('format')}, this one writes {FORMAT}); --resume "
@@ -227,7 +287,7 @@ class ResultStore:
                 series[m[1] + m[2] + m[3] if m else p.name] = p
         ids, kept = [], set()
         for p in self.parts():
-            runs = _read_part(p, ["run"]).column("run").to_numpy()
+            runs = _read_part(p, ["run"], self.digest).column("run").to_numpy()
             m = _PART.match(p.name)
             first, last, n = int(m[1]), int(m[2]), int(m[3])
             if len(runs) != n or len(runs) == 0 or runs.min() != first or runs.max() != last \
@@ -238,7 +298,7 @@ class ResultStore:
             if has_series:
                 if rng not in series:
                     raise _corrupt(p, f"its time series part is missing from {sdir}")
-                _read_part(series[rng], ["run"])
+                _read_part(series[rng], ["run"], self.digest)
                 kept.add(rng)
         for rng, p in series.items():
             if rng not in kept:
@@ -276,6 +336,8 @@ class ResultStore:
     def _write_table(self, pq, table, directory: Path, stem: str) -> Path:
         pa, _ = _pa()
         sink = pa.BufferOutputStream()
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                               STUDY_KEY: self.digest.encode()})
         pq.write_table(table, sink, write_page_checksum=True)
         data = sink.getvalue().to_pybytes()
         path = directory / f"{stem}-{_sha(data)}.parquet"
@@ -318,7 +380,12 @@ def read_results(path: str | Path, series: bool = False):
     files = sorted(d.glob("part-*.parquet"))
     if not files:
         return pd.DataFrame()
-    df = pa.concat_tables([_read_part(p) for p in files],
+    meta = path / "_study.json"
+    study = None
+    if meta.exists() or meta.is_symlink():
+        info = read_meta(meta)
+        study = info.get("digest") if info.get("format") == FORMAT else None
+    df = pa.concat_tables([_read_part(p, study=study) for p in files],
                           promote_options="default").to_pandas()
     keys = ["run", "t"] if series and "t" in df else ["run"]
     return df.sort_values(keys, kind="stable").reset_index(drop=True)
