@@ -138,3 +138,150 @@ def test_fmu_model_description_valid_with_control_characters(tmp_path):
     assert "\x01" not in root.get("description") and "\\x01" in root.get("description")
     fmpy = pytest.importorskip("fmpy")
     fmpy.read_model_description(str(out))
+
+
+# ---------------------------------------------------------------------------
+# 9. unit strings inside circuit files go through the safe unit parser
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("unit", ["m**9**9**9", "1/0", "blorf", "m)", "2**2**2 m"])
+def test_hostile_command_unit_refused_fast(tmp_path, unit):
+    import time
+
+    p = _circuit(tmp_path, PAPER + f'\n[command]\nunit = "{unit}"\n')
+    t0 = time.perf_counter()
+    with pytest.raises(CircuitError, match=r"command\.unit"):
+        load_circuit(p)
+    assert time.perf_counter() - t0 < 5  # a hang bound, not a speed claim
+
+
+def test_command_unit_of_a_number_refused(tmp_path):
+    p = _circuit(tmp_path, PAPER + '\n[command]\nunit = 5\n')
+    with pytest.raises(CircuitError, match=r"command\.unit = 5: expected a string"):
+        load_circuit(p)
+
+
+# ---------------------------------------------------------------------------
+# 10. circuit files: a size limit and type checks
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("line, msg", [
+    ("name = 5", r"name = 5: expected a string"),
+    ('name = "' + "n" * 101 + '"', r"name: 101 characters, the limit is 100"),
+    ('name = "eha\\n"', r"name = 'eha\\n': control characters"),
+    ('name = "a\\u001b[2Jb"', r"control characters"),
+    ("description = { a = 1 }", r"description = \{'a': 1\}: expected a string"),
+])
+def test_circuit_name_and_description_checked(tmp_path, line, msg):
+    text = PAPER.replace('name = "eha-paper"', line) if line.startswith("name") else \
+        PAPER.replace('description = "the', 'x_old = "the').replace("x_old", "#", 1) \
+        .replace('name = "eha-paper"', 'name = "eha-paper"\n' + line)
+    p = _circuit(tmp_path, text)
+    with pytest.raises(CircuitError, match=msg):
+        load_circuit(p)
+
+
+def test_huge_circuit_file_refused(tmp_path):
+    p = _circuit(tmp_path, PAPER + "# " + "x" * 1_100_000 + "\n")
+    with pytest.raises(CircuitError, match=r"larger than 1,000,000 bytes"):
+        load_circuit(p)
+
+
+_FIFO_RESUME = """
+import os, sys
+from ehalab import studies
+out = sys.argv[1]
+try:
+    studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=80kg,120kg"], output=out,
+                  overrides={"sim.duration": "0.1 s"}, executor="serial", progress=False,
+                  resume=True)
+except studies.CorruptPartError as exc:
+    print("refused:", exc)
+"""
+
+
+@pytest.mark.parametrize("what", ["fifo", "huge", "list", "null"])
+def test_tampered_study_json_read_safely(tmp_path, what):
+    import os
+    import subprocess
+    import sys
+
+    from conftest import subprocess_env
+
+    out = tmp_path / "r.parquet"
+    studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=80kg,120kg"], output=out,
+                  overrides=SHORT, executor="serial", progress=False)
+    meta = out / "_study.json"
+    meta.unlink()
+    if what == "fifo":
+        os.mkfifo(meta)  # opening it for reading would wait for a writer forever
+    elif what == "huge":
+        with open(meta, "wb") as f:
+            f.truncate(17 * 2**20)
+    else:
+        meta.write_text("[]" if what == "list" else "null")
+    p = subprocess.run([sys.executable, "-c", _FIFO_RESUME, str(out)], capture_output=True,
+                       text=True, timeout=60, env=subprocess_env())
+    assert "Traceback" not in p.stderr, p.stderr
+    assert f"refused: {meta}: " in p.stdout, p.stdout
+    expect = {"fifo": "not a regular file", "huge": "the limit is 16,777,216",
+              "list": "holds list [], not a study's description",
+              "null": "holds NoneType null"}[what]
+    assert expect in p.stdout
+
+
+# ---------------------------------------------------------------------------
+# 19. unclear errors in circuit files: one line naming the file and the key
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("old, new, msg", [
+    ('keys = { initial_pressure = "initial.p1" }', 'keys = "x"',
+     r"component line1 \(volume\): keys = 'x': expected a table"),
+    ('keys = { initial_pressure = "initial.p1" }', 'keys = ["x"]', r"keys = \['x'\]: expected"),
+    ("[components.pump]", "[components." + "p" * 40 + "]",
+     r"key plant\.p{40}\.displacement would be 53 characters, the limit is 47: shorten its name"),
+    ("[components.tank]", '[components."tank\\n"]', r"component 'tank\\n': a name is a letter"),
+    ('keys = { initial_pressure = "initial.p1" }', 'keys = { initial_pressure = "initial.p1\\n" }',
+     r"keys\.initial_pressure = 'initial\.p1\\n' is not a key"),
+])
+def test_circuit_mistakes_named(tmp_path, old, new, msg):
+    text = PAPER.replace(old, new, 1)
+    if "p" * 40 in new:
+        text = text.replace('"pump.', '"' + "p" * 40 + ".")
+    p = _circuit(tmp_path, text)
+    with pytest.raises(CircuitError, match=msg) as ei:
+        load_circuit(p)
+    assert str(p) in str(ei.value) and "\n" not in str(ei.value)
+
+
+def test_circuit_file_with_a_bom_loads(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + PAPER.encode())
+    assert load_circuit(p).netlist == load_circuit("eha-paper").netlist
+
+
+BARE = PAPER.replace("[components.tank]", '[components.extra]\ntype = "volume"\nn = "E"\n'
+                     '[components.orf]\ntype = "orifice"\na = "E"\nb = "A"\n[components.tank]')
+
+
+def test_bare_volume_left_at_zero_is_named(tmp_path, capsys):
+    _circuit(tmp_path, BARE)
+    rc, _, err = cli(capsys, "circuit", "check", tmp_path / "c.toml")
+    assert rc == 2 and 'plant.extra.volume is 0 by default' in err and '"extra.volume"' in err
+    sc = _scenario(tmp_path)
+    with pytest.raises(ehalab.ScenarioError, match=r"plant\.extra\.volume = 0.*must be > 0"):
+        ehalab.load_scenario(sc)
+    # given a size, the circuit runs (the node is the volume, charged through the orifice)
+    _circuit(tmp_path, BARE + '\n[defaults]\n"extra.volume" = "10 cm**3"\n')
+    rc, out, _ = cli(capsys, "circuit", "check", tmp_path / "c.toml")
+    assert rc == 0 and ": ok" in out
+    r = ehalab.simulate(ehalab.load_scenario(sc), "pid", overrides=SHORT)
+    assert len(r.data["t"]) == 11
+
+
+@pytest.mark.parametrize("old, new, node", [
+    ('force = "@f"', 'force = "F0"', "@f"), ('in = "@u"', 'in = "U0"', "@u")])
+def test_input_connected_to_nothing_named_by_check(tmp_path, capsys, old, new, node):
+    # a servo feeds the orphaned signal from the other input, so only `node` is unused
+    other, sig = ("@u" if node == "@f" else "@f"), new.split('"')[1]
+    _circuit(tmp_path, PAPER.replace(old, new) + f'\n[components.drv]\ntype = "servo"\n'
+             f'in = "{other}"\nout = "{sig}"\n')
+    rc, _, err = cli(capsys, "circuit", "check", tmp_path / "c.toml")
+    assert rc == 2 and f"no port is connected to {node}" in err

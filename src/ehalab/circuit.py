@@ -31,7 +31,7 @@ from importlib import resources
 from pathlib import Path
 
 from . import _core
-from .units import UnitError, to_si
+from .units import UnitError, check_unit, to_si
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -68,6 +68,8 @@ class Circuit:
         The compiled model: parameter, state and output tables.
     command : tuple of str
         Unit and meaning of the open-loop command (``command.*`` keys).
+    bare_volumes : tuple of str
+        Keys below ``plant.`` of volumes that are their node's whole capacity.
     """
 
     name: str
@@ -77,6 +79,9 @@ class Circuit:
     model: _core.Model
     #: unit and meaning of the open-loop command (``command.*`` keys)
     command: tuple[str, str] = ("rad/s", "open-loop pump speed command")
+    #: keys below ``plant.`` of the volumes that are their node's whole capacity
+    #: (no chamber on the node): a scenario may not leave them at 0
+    bare_volumes: tuple[str, ...] = ()
 
     @property
     def params(self) -> tuple:
@@ -105,58 +110,104 @@ def list_circuits() -> list[str]:
     return sorted(_bundled())
 
 
-def _netlist(data: dict, label: str) -> tuple[str, dict]:
-    """The core's netlist (without defaults) and the [defaults] table."""
-    lib = components()
-    allowed = {"name", "description", "components", "outputs", "defaults", "command"}
-    for k in data:
-        if k not in allowed:
-            raise CircuitError(f"{label}: unknown top-level key {k!r} (one of "
-                               f"{', '.join(sorted(allowed))})")
-    comps = data.get("components")
-    if not isinstance(comps, dict) or not comps:
-        raise CircuitError(f"{label}: no [components.NAME] tables")
-    lines = []
-    for name, spec in comps.items():
-        where = f"{label}: component {name}"
-        if not _NAME.match(name) or len(name) > 40:
-            raise CircuitError(f"{where}: a name is a letter then letters, digits or _ "
-                               "(at most 40)")
-        if not isinstance(spec, dict):
-            raise CircuitError(f"{where}: expected a table")
-        cls = spec.get("type")
-        if cls not in lib:
-            raise CircuitError(f"{where}: type {cls!r} is not a component "
-                               f"({', '.join(sorted(lib))})")
-        ports = [p[0] for p in lib[cls]["ports"]]
-        known = {"type", "group", "keys", *ports}
-        for k in spec:
-            if k not in known:
-                raise CircuitError(f"{where} ({cls}): {k!r} is not one of its ports "
-                                   f"({', '.join(ports)}) nor type/group/keys")
-        nodes = []
-        for p, ptype, _ in lib[cls]["ports"]:
-            if p not in spec:
-                raise CircuitError(f"{where} ({cls}): port {p!r} ({ptype}) is not connected")
-            node = spec[p]
-            if not isinstance(node, str) or not _NODE.match(node) or len(node) > 40:
-                raise CircuitError(f"{where} ({cls}): port {p} = {node!r} is not a node name")
-            nodes.append(node)
-        group = spec.get("group", name)
-        if not isinstance(group, str) or not _NAME.match(group):
-            raise CircuitError(f"{where}: group = {group!r} is not a name")
-        lines.append(f"comp {cls} {name} {group} {' '.join(nodes)}")
-        pkeys = {p[0].lstrip("."): p for p in lib[cls]["params"]}
-        for pk, key in (spec.get("keys") or {}).items():
-            if pk not in pkeys:
-                raise CircuitError(f"{where} ({cls}): keys: no parameter {pk!r} "
-                                   f"({', '.join(pkeys)})")
-            if not isinstance(key, str) or not re.match(r"^[A-Za-z0-9_.]+$", key):
-                raise CircuitError(f"{where}: keys.{pk} = {key!r} is not a key")
-            lines.append(f"key {name} {pk} {key}")
+#: the closed loop's own result columns (``EHA_SIM_COLUMNS`` of ``eha_sim.h``) that an
+#: ``[outputs]`` alias may not take: the loop writes them itself, so an alias of that
+#: name would be dropped from the result while its sidecar named the loop's column.
+#: The measured signals (x, v, a, p1, p2, omega) are what aliases are for.
+RESERVED_COLUMNS = ("t", "x_ref", "u", "f_ext", "dx_ref", "ddx_ref", "dddx_ref", "x_meas",
+                    "s", "u_eq", "u_hit", "r_hat", "f_hat", "u_raw", "saturated")
+#: the core's name length (``EHA_NAMELEN`` - 1): component, node, key and column names
+NAME_LEN = 47
+#: largest circuit file read (the bundled ones are ~3 kB)
+MAX_FILE_BYTES = 1_000_000
+#: longest ``name`` / ``description`` / ``[command]`` text
+MAX_LABEL = {"name": 100, "description": 1000, "unit": 100, "doc": 1000}
+#: component classes whose hydraulic ports add chamber volume to their nodes
+CHAMBERS = ("cylinder", "double_rod_cylinder")
+_KEY = re.compile(r"[A-Za-z0-9_.]+")
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+def _label(data: dict, key: str, label: str, where: str = "") -> str | None:
+    """A short text field (``name``, ``description``, ``[command]``'s) or None."""
+    if key not in data:
+        return None
+    v, lim = data[key], MAX_LABEL[key]
+    if not isinstance(v, str):
+        raise CircuitError(f"{label}: {where}{key} = {v!r}: expected a string, not "
+                           f"{type(v).__name__}")
+    if len(v) > lim:
+        raise CircuitError(f"{label}: {where}{key}: {len(v)} characters, the limit is {lim}")
+    if _CONTROL.search(v):
+        raise CircuitError(f"{label}: {where}{key} = {v!r}: control characters (newline, tab, "
+                           "escape ...) are not allowed")
+    return v
+
+
+def _component(name: str, spec, lib: dict, where: str) -> list[str]:
+    """The netlist lines of one component (``comp`` and its ``key`` lines)."""
+    if not _NAME.fullmatch(name) or len(name) > 40:
+        raise CircuitError(f"{where}: a name is a letter then letters, digits or _ "
+                           "(at most 40)")
+    if not isinstance(spec, dict):
+        raise CircuitError(f"{where}: expected a table")
+    cls = spec.get("type")
+    if not isinstance(cls, str) or cls not in lib:
+        raise CircuitError(f"{where}: type {cls!r} is not a component "
+                           f"({', '.join(sorted(lib))})")
+    ports = [p[0] for p in lib[cls]["ports"]]
+    known = {"type", "group", "keys", *ports}
+    for k in spec:
+        if k not in known:
+            raise CircuitError(f"{where} ({cls}): {k!r} is not one of its ports "
+                               f"({', '.join(ports)}) nor type/group/keys")
+    nodes = []
+    for p, ptype, _ in lib[cls]["ports"]:
+        if p not in spec:
+            raise CircuitError(f"{where} ({cls}): port {p!r} ({ptype}) is not connected")
+        node = spec[p]
+        if not isinstance(node, str) or not _NODE.fullmatch(node) or len(node) > 40:
+            raise CircuitError(f"{where} ({cls}): port {p} = {node!r} is not a node name")
+        nodes.append(node)
+    group = spec.get("group", name)
+    if not isinstance(group, str) or not _NAME.fullmatch(group):
+        raise CircuitError(f"{where}: group = {group!r} is not a name")
+    keys = spec.get("keys", {})
+    if not isinstance(keys, dict):
+        raise CircuitError(f"{where} ({cls}): keys = {keys!r}: expected a table "
+                           f"{{parameter = \"key\"}}, not {type(keys).__name__}")
+    pkeys = {p[0].lstrip("."): p for p in lib[cls]["params"]}
+    lines = [f"comp {cls} {name} {group} {' '.join(nodes)}"]
+    for pk, key in keys.items():
+        if pk not in pkeys:
+            raise CircuitError(f"{where} ({cls}): keys: no parameter {pk!r} "
+                               f"({', '.join(pkeys)})")
+        if not isinstance(key, str) or not _KEY.fullmatch(key) or len(key) > NAME_LEN:
+            raise CircuitError(f"{where}: keys.{pk} = {key!r} is not a key (letters, digits, "
+                               f"_ and ., at most {NAME_LEN})")
+        lines.append(f"key {name} {pk} {key}")
+    for pk, row in pkeys.items():  # the names the core derives, checked here with the limit
+        if pk in keys or not row[0].startswith("."):
+            continue
+        if len(group) + len(row[0]) > NAME_LEN:
+            what = "its name" if "group" not in spec else f"group {group!r}"
+            raise CircuitError(f"{where} ({cls}): its key plant.{group}{row[0]} would be "
+                               f"{len(group) + len(row[0])} characters, the limit is "
+                               f"{NAME_LEN}: shorten {what} (or set group)")
+    for out in lib[cls]["outputs"]:
+        if len(name) + 1 + len(out[0]) > NAME_LEN:
+            raise CircuitError(f"{where} ({cls}): its column {name}_{out[0]} would be "
+                               f"{len(name) + 1 + len(out[0])} characters, the limit is "
+                               f"{NAME_LEN}: use a shorter name")
+    return lines
+
+
+def _outputs(data: dict, comps: dict, lib: dict, label: str) -> list[str]:
+    """The ``alias`` lines of ``[outputs]``."""
     outs = data.get("outputs") or {}
     if not isinstance(outs, dict):
         raise CircuitError(f"{label}: [outputs] must be a table of column = \"component.output\"")
+    lines = []
     for col, ref in outs.items():
         if not isinstance(ref, str) or ref.count(".") != 1:
             raise CircuitError(f"{label}: outputs.{col} = {ref!r}: expected \"component.output\"")
@@ -168,13 +219,55 @@ def _netlist(data: dict, label: str) -> tuple[str, dict]:
             raise CircuitError(f"{label}: outputs.{col} = {ref!r}: component {comp} "
                                f"({comps[comp]['type']}) has no output {out!r} "
                                f"({', '.join(names)})")
-        if not _NAME.match(col):
-            raise CircuitError(f"{label}: outputs: column {col!r} is not a name")
+        if not _NAME.fullmatch(col) or len(col) > NAME_LEN:
+            raise CircuitError(f"{label}: outputs: column {col!r} is not a name (a letter then "
+                               f"letters, digits or _, at most {NAME_LEN})")
+        if col in RESERVED_COLUMNS:
+            raise CircuitError(f"{label}: outputs.{col} = {ref!r}: {col!r} is reserved for the "
+                               f"closed loop's own column ({', '.join(RESERVED_COLUMNS)}); "
+                               "choose another column name")
         lines.append(f"alias {col} {comp} {out}")
+    return lines
+
+
+def _netlist(data: dict, label: str) -> tuple[str, dict]:
+    """The core's netlist (without defaults) and the [defaults] table."""
+    lib = components()
+    allowed = {"name", "description", "components", "outputs", "defaults", "command"}
+    for k in data:
+        if k not in allowed:
+            raise CircuitError(f"{label}: unknown top-level key {k!r} (one of "
+                               f"{', '.join(sorted(allowed))})")
+    _label(data, "name", label)
+    _label(data, "description", label)
+    comps = data.get("components")
+    if not isinstance(comps, dict) or not comps:
+        raise CircuitError(f"{label}: no [components.NAME] tables")
+    lines = []
+    for name, spec in comps.items():
+        lines += _component(name, spec, lib, f"{label}: component {name!r}"
+                            if not _NAME.fullmatch(str(name)) else f"{label}: component {name}")
+    lines += _outputs(data, comps, lib, label)
     defaults = data.get("defaults") or {}
     if not isinstance(defaults, dict):
         raise CircuitError(f"{label}: [defaults] must be a table of key = value")
     return "\n".join(lines) + "\n", defaults
+
+
+def _bare_volumes(data: dict, model) -> tuple[str, ...]:
+    """Keys (``plant.*``) of the volumes whose node has no chamber: such a node's
+    whole capacity is that key, so it must not be 0 (a zero capacity is an
+    infinitely stiff node, the run fails at t = 0)."""
+    comps = data["components"]
+    lib = components()
+    chambered = {spec[p] for spec in comps.values() if spec["type"] in CHAMBERS
+                 for p, ptype, _ in lib[spec["type"]]["ports"] if ptype == "hydraulic"}
+    out = []
+    for name, spec in comps.items():
+        if spec["type"] == "volume" and spec["n"] not in chambered:
+            key = (spec.get("keys") or {}).get("volume") or f"{spec.get('group', name)}.volume"
+            out.append(key)
+    return tuple(k for k in out if k in {p[0] for p in model.params})
 
 
 def _compile(data: dict, label: str) -> Circuit:
@@ -186,7 +279,7 @@ def _compile(data: dict, label: str) -> Circuit:
     if defaults:
         table = {p[0]: p for p in model.params}
         extra = []
-        for key, val in _flat(defaults).items():
+        for key, val in _flat(defaults, label=label).items():
             k = key.removeprefix("plant.")
             if k not in table:
                 raise CircuitError(f"{label}: defaults: {key!r} is not a parameter of this "
@@ -208,17 +301,36 @@ def _compile(data: dict, label: str) -> Circuit:
     cmd = data.get("command") or {}
     if not isinstance(cmd, dict) or set(cmd) - {"unit", "doc"}:
         raise CircuitError(f"{label}: [command] takes unit and doc (of the open-loop command)")
-    command = (str(cmd.get("unit", "rad/s")), str(cmd.get("doc", "open-loop pump speed command")))
-    return Circuit(str(name), str(data.get("description", "")), label, text, model, command)
+    unit = _label(cmd, "unit", label, "command.")
+    if unit is None:
+        unit = "rad/s"
+    try:
+        check_unit(unit, "command.unit")
+    except UnitError as exc:
+        raise CircuitError(f"{label}: {exc}") from None
+    doc = _label(cmd, "doc", label, "command.")
+    command = (unit, "open-loop pump speed command" if doc is None else doc)
+    return Circuit(str(name), str(data.get("description", "")), label, text, model, command,
+                   _bare_volumes(data, model))
 
 
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
+def _flat(d: dict, prefix: str = "", label: str = "", seen: dict | None = None) -> dict:
+    """``[defaults]`` as ``key -> value`` below ``plant.``; one key given in two
+    spellings (dotted, quoted, with or without ``plant.``) is refused."""
+    out: dict = {}
+    seen = {} if seen is None else seen
     for k, v in d.items():
         if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
+            out.update(_flat(v, f"{prefix}{k}.", label, seen))
+            continue
+        key = f"{prefix}{k}"
+        norm = key.removeprefix("plant.")
+        spelled = f"{k!r} in [defaults.{prefix[:-1]}]" if prefix else f"{k!r} in [defaults]"
+        if norm in seen:
+            raise CircuitError(f"{label}: defaults: key {norm!r} is given twice, as "
+                               f"{seen[norm]} and as {spelled}: keep one")
+        seen[norm] = spelled
+        out[key] = v
     return out
 
 
@@ -242,11 +354,11 @@ def load_circuit(name_or_path: str | Path) -> Circuit:
     if s in bundled:
         return _load(str(bundled[s]), s)
     p = Path(s)
-    if not p.is_file():
+    if not p.is_file():  # a FIFO or a device is not a file: never opened (it could hang)
         raise CircuitError(f"circuit {s!r}: neither a bundled name ({', '.join(sorted(bundled))})"
                            " nor an existing file")
     st = p.stat()
-    return _load_file(str(p.resolve()), st.st_mtime_ns, s)
+    return _load_file(str(p.resolve()), (st.st_mtime_ns, st.st_size, st.st_ino, st.st_ctime_ns), s)
 
 
 @lru_cache(maxsize=64)
@@ -255,15 +367,22 @@ def _load(path: str, label: str) -> Circuit:
 
 
 @lru_cache(maxsize=64)
-def _load_file(path: str, mtime: int, label: str) -> Circuit:
+def _load_file(path: str, stamp: tuple, label: str) -> Circuit:
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise CircuitError(f"circuit file {label!r}: larger than {MAX_FILE_BYTES:,} bytes, "
+                               "the limit for a circuit file")
+        # utf-8-sig: a byte-order mark some editors write is not TOML (as scenarios)
+        text = data.decode("utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise CircuitError(f"circuit file {label!r}: cannot be read as UTF-8 text ({exc})") from None
     return _parse(text, label)
 
 
 def _parse(text: str, label: str) -> Circuit:
+    text = text.removeprefix("\ufeff")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -292,6 +411,18 @@ def _cmd_circuits(a) -> int:
 def _cmd_check(a) -> int:
     c = load_circuit(a.file)
     m = c.model
+    for node, what, acts in (("@u", "the actuator command", "command and controller"),
+                             ("@f", "the external force", "load.* keys")):
+        if f" {node} " not in c.netlist.replace("\n", " \n "):
+            raise CircuitError(f"{a.file}: no port is connected to {node} ({what}): a "
+                               f"scenario's {acts} would act on nothing; connect a port to "
+                               f"\"{node}\"")
+    table = {p[0]: p for p in m.params}
+    zero = [k for k in c.bare_volumes if table[k][2] == 0.0]
+    if zero:
+        raise CircuitError(f"{a.file}: plant.{zero[0]} is 0 by default, but this volume is the "
+                           "whole capacity of its node (no cylinder chamber on it): set "
+                           f"\"{zero[0]}\" in [defaults] (or plant.{zero[0]} in every scenario)")
     n_comp = c.netlist.count("\ncomp ") + c.netlist.startswith("comp ")
     print(f"{a.file}: ok, circuit {c.name!r}: {n_comp} components, {m.n_dyn} dynamic states "
           f"+ {m.n_state - m.n_dyn} quadratures, {m.n_param} parameters (plant.*), "

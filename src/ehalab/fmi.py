@@ -393,6 +393,28 @@ def _model_description(fmi: int, model: str, vars_: list[Var], names: dict[str, 
         for x in outs:
             ET.SubElement(ms, "InitialUnknown", valueReference=str(x.vr))
     ET.indent(root)
+    return _xml_bytes(root)
+
+
+#: characters XML 1.0 cannot hold, even escaped (C0 controls but tab, newline and
+#: carriage return; lone surrogates; U+FFFE and U+FFFF)
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _xml_safe(text: str) -> str:
+    """``text`` with every character XML 1.0 cannot hold written as ``\\xNN`` /
+    ``\\uNNNN`` (a scenario or circuit name or description may hold any)."""
+    return _NOT_XML.sub(lambda m: f"\\x{ord(m[0]):02x}" if ord(m[0]) < 256
+                        else f"\\u{ord(m[0]):04x}", text)
+
+
+def _xml_bytes(root) -> bytes:
+    """The document of ``root``, every attribute and text made XML-safe first."""
+    for el in root.iter():
+        for k, v in el.attrib.items():
+            el.set(k, _xml_safe(v))
+        if el.text:
+            el.text = _xml_safe(el.text)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 

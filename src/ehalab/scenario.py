@@ -390,6 +390,12 @@ class Scenario:
                 raise ScenarioError(
                     f"default_controller/compare: {name!r} is not a built-in "
                     f"({', '.join(BUILTIN_CONTROLLERS)}) nor a path/to/file.py:ClassName")
+        for key in getattr(self.circuit, "bare_volumes", ()):
+            if v.get(f"plant.{key}") == 0.0:  # the node's whole capacity (docs/circuits.md)
+                raise ScenarioError(
+                    f"plant.{key} = 0: this volume is the whole capacity of its node (no "
+                    f"cylinder chamber on it), so it must be > 0: set plant.{key} (in the "
+                    "scenario, or in the circuit's [defaults])")
         ts, h = v["sim.sample_time"], v["sim.step"]
         if v["sim.solver"] == "rk4":
             n = ts / h

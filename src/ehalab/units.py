@@ -12,7 +12,7 @@ import threading
 from functools import cache
 from pathlib import Path
 
-__all__ = ["registry", "to_si", "UnitError"]
+__all__ = ["registry", "to_si", "check_unit", "UnitError"]
 
 
 _REGISTRY_LOCK = threading.Lock()
@@ -147,6 +147,47 @@ def to_si(value: object, unit: str, key: str = "value") -> float:
         factors[f"{rest}|{unit}"] = one
         _save_factors(factors)
     return number * one
+
+
+def check_unit(unit: str, key: str = "unit") -> str:
+    """Check a unit string (a circuit's ``[command] unit``) with the parser of
+    quantity strings: unit names pint knows, ``*``, ``/``, parentheses and whole
+    powers, never an expression that pint would evaluate.
+
+    Parameters
+    ----------
+    unit : str
+        The unit, e.g. ``"rad/s"`` or ``""`` (dimensionless).
+    key : str
+        Name used in error messages.
+
+    Returns
+    -------
+    str
+        ``unit``.
+
+    Raises
+    ------
+    UnitError
+        Naming ``key``, the text and what cannot be read.
+    """
+    if not isinstance(unit, str):
+        raise UnitError(f"{key} = {unit!r}: expected a unit string")
+    if len(unit) > MAX_TEXT:
+        raise UnitError(f"{key}: a {len(unit)}-character unit, the limit is {MAX_TEXT}")
+    text = unit.strip()
+    if text in ("", "1"):
+        return unit
+    rest = "1" + text if text.startswith("/") else text
+    from pint.errors import PintError
+
+    try:
+        _parsed_unit(rest, key, unit)
+    except (PintError, ValueError, AttributeError) as exc:
+        if isinstance(exc, UnitError):
+            raise
+        raise UnitError(f"{key} = {unit!r}: not a unit ({exc})") from None
+    return unit
 
 
 def _plain(value: object) -> object:
