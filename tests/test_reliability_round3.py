@@ -8,7 +8,6 @@ set, the reserved result columns of the C loop (``EHA_SIM_COLUMNS``)."""
 
 from __future__ import annotations
 
-import json
 import shutil
 import xml.etree.ElementTree as ET
 import zipfile
