@@ -358,13 +358,16 @@ def test_rerun_over_a_good_file_that_fails_keeps_it(tmp_path, capsys, res):
     assert path.read_bytes() == good
 
 
-def test_symlinked_output_replaces_the_target_keeps_the_link(tmp_path, res, other):
+def test_symlinked_output_replaces_the_link_not_its_target(tmp_path, res, other):
+    # issue 23 item 14: a link at -o is never written through (the file it names stays)
     real = tmp_path / "real.csv"
     res.save(real)
+    good = real.read_bytes()
     link = tmp_path / "link.csv"
     link.symlink_to(real)
     other.save(link)
-    assert link.is_symlink() and real.read_bytes() == other.save(tmp_path / "new.csv").read_bytes()
+    assert not link.is_symlink() and real.read_bytes() == good
+    assert link.read_bytes() == other.save(tmp_path / "new.csv").read_bytes()
 
 
 # ---------------------------------------------------------------------------
@@ -381,12 +384,12 @@ def no_run(monkeypatch):
     monkeypatch.setattr("ehalab.scenario.load_scenario", boom)
 
 
-def test_dangling_symlink_found_first(tmp_path, capsys, no_run):
-    link = tmp_path / "out.csv"
-    link.symlink_to(tmp_path / "missing" / f"{uuid.uuid4().hex}.csv")
-    rc = main(["run", SC, "-o", str(link)])
+def test_missing_directory_behind_a_link_found_first(tmp_path, capsys, no_run):
+    d = tmp_path / "d"
+    d.symlink_to(tmp_path / "missing" / uuid.uuid4().hex)
+    rc = main(["run", SC, "-o", str(d / "out.csv")])
     err = capsys.readouterr().err
-    assert rc == 2 and "a link to" in err and "does not exist" in err
+    assert rc == 2 and "does not exist" in err
 
 
 def test_read_only_directory_found_first(tmp_path, capsys, no_run):

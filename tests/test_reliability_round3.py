@@ -284,3 +284,112 @@ def test_input_connected_to_nothing_named_by_check(tmp_path, capsys, old, new, n
              f'in = "{other}"\nout = "{sig}"\n')
     rc, _, err = cli(capsys, "circuit", "check", tmp_path / "c.toml")
     assert rc == 2 and f"no port is connected to {node}" in err
+
+
+# ---------------------------------------------------------------------------
+# 11. a study's lock file is never followed through a link
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["symlink", "hardlink"])
+def test_planted_lock_link_is_refused_and_its_target_kept(tmp_path, kind):
+    import os
+
+    from ehalab.studies._lock import StudyLockedError
+
+    out = tmp_path / "r.parquet"
+    kw = dict(overrides=SHORT, executor="serial", progress=False)
+    studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=80kg,120kg"], output=out, **kw)
+    victim = tmp_path / "precious.txt"
+    victim.write_text("keep me\n")
+    (out / "_lock").unlink()
+    (os.symlink if kind == "symlink" else os.link)(victim, out / "_lock")
+    with pytest.raises(StudyLockedError, match=r"_lock: cannot use it as the study's lock file"):
+        studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=80kg,120kg"], output=out,
+                      resume=True, **kw)
+    assert victim.read_text() == "keep me\n"
+
+
+# ---------------------------------------------------------------------------
+# 12. a CSV and its units sidecar: both or neither
+# ---------------------------------------------------------------------------
+def test_csv_and_sidecar_written_as_one(tmp_path, capsys, monkeypatch):
+    import errno
+
+    from ehalab import _atomic
+
+    out = tmp_path / "run.csv"
+    side = tmp_path / "run.csv-metadata.json"
+    assert cli(capsys, "run", "case1-step-100kg", "-s", "sim.duration=0.1 s", "-o", out)[0] == 0
+    good = out.read_bytes(), side.read_bytes()
+    real = _atomic._fsync_file
+
+    def full_on_sidecar(p):
+        if "metadata" in p.name:
+            raise OSError(errno.ENOSPC, "No space left on device", str(p))
+        return real(p)
+
+    monkeypatch.setattr(_atomic, "_fsync_file", full_on_sidecar)
+    rc, _, err = cli(capsys, "run", "case1-step-100kg", "-s", "sim.duration=0.2 s", "-o", out)
+    assert rc == 2 and "No space left on device" in err and "nothing was overwritten" in err
+    assert (out.read_bytes(), side.read_bytes()) == good
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.csv-metadata.json"]
+
+
+def test_failed_second_rename_puts_the_first_back(tmp_path, monkeypatch):
+    import os
+
+    from ehalab import _atomic
+
+    a, b = tmp_path / "a.txt", tmp_path / "b.txt"
+    a.write_text("old a")
+    b.write_text("old b")
+    real, calls = os.replace, []
+
+    def fail_second(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:
+            raise OSError(5, "Input/output error", str(dst))
+        return real(src, dst)
+
+    monkeypatch.setattr(_atomic.os, "replace", fail_second)
+    with pytest.raises(OSError, match="Input/output error"):
+        with _atomic.atomic_paths(a, b) as (ta, tb):
+            ta.write_text("new a")
+            tb.write_text("new b")
+    monkeypatch.undo()
+    assert (a.read_text(), b.read_text()) == ("old a", "old b")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
+
+
+# ---------------------------------------------------------------------------
+# 13. --overwrite removes only what a study wrote
+# ---------------------------------------------------------------------------
+def test_overwrite_keeps_files_the_study_did_not_write(tmp_path):
+    out = tmp_path / "r.parquet"
+    kw = dict(overrides=SHORT, executor="serial", progress=False, series=["t", "x"])
+    studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=80kg,120kg"], output=out, **kw)
+    (out / "notes.txt").write_text("mine")
+    (out / "_series" / "mine.csv").write_text("mine")
+    (out / "keep").mkdir()
+    r = studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=90kg"], output=out,
+                      overwrite=True, **kw)
+    assert r.new_runs == 1 and len(studies.read_results(out)) == 1
+    assert (out / "notes.txt").read_text() == "mine" and (out / "keep").is_dir()
+    assert (out / "_series" / "mine.csv").read_text() == "mine"
+
+
+# ---------------------------------------------------------------------------
+# 14. -o onto a symlink replaces the link, never writes through it
+# ---------------------------------------------------------------------------
+def test_output_onto_a_symlink_replaces_the_link(tmp_path, capsys):
+    victim = tmp_path / "victim.csv"
+    victim.write_text("not yours\n")
+    link = tmp_path / "out.csv"
+    link.symlink_to(victim)
+    dangling = tmp_path / "d.parquet"
+    dangling.symlink_to(tmp_path / "elsewhere" / "x.parquet")
+    assert cli(capsys, "run", "case1-step-100kg", "-s", "sim.duration=0.1 s", "-o", link)[0] == 0
+    assert victim.read_text() == "not yours\n"
+    assert not link.is_symlink() and link.read_text().startswith("t,")
+    assert cli(capsys, "run", "case1-step-100kg", "-s", "sim.duration=0.1 s", "-o",
+               dangling)[0] == 0
+    assert not dangling.is_symlink() and not (tmp_path / "elsewhere").exists()

@@ -73,7 +73,8 @@ def _metadata(columns: list[str], title: str, url: str, circuit=None) -> dict:
 
 def write_csv_text(path: str | Path, text: str, columns: list[str], title: str = "",
                    circuit=None) -> Path:
-    """Write a CSV file's text and its units sidecar, each atomically.
+    """Write a CSV file's text and its units sidecar atomically, as one unit:
+    both are written or neither (:func:`ehalab._atomic.atomic_paths`).
 
     Parameters
     ----------
@@ -90,10 +91,11 @@ def write_csv_text(path: str | Path, text: str, columns: list[str], title: str =
     """
     path = Path(path)
     meta = _metadata(list(columns), title, path.name, circuit)
-    from ._atomic import write_text
+    from ._atomic import atomic_paths, fill
 
-    write_text(path, text)
-    write_text(sidecar_path(path), json.dumps(meta, indent=1) + "\n")
+    with atomic_paths(path, sidecar_path(path)) as (tmp, side):
+        fill(tmp, text.encode())
+        fill(side, (json.dumps(meta, indent=1) + "\n").encode())
     return path
 
 

@@ -22,11 +22,11 @@ its own: ``pandas.read_parquet(dir / "_series")``).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import re
-import shutil
 import stat
 from pathlib import Path
 from typing import Any
@@ -158,6 +158,25 @@ def _brief(v: Any) -> str:
     return s if len(s) <= 40 else s[:37] + "..."
 
 
+def _is_study_file(name: str) -> bool:
+    return bool(_PART.match(name)) or _is_temporary(name) or name == "_study.json"
+
+
+def _remove_study_files(path: Path) -> None:
+    """``--overwrite``: delete what a study writes (``_study.json``, its parts, the
+    parts of ``_series``, leftover temporaries) and nothing else: another file
+    put in the directory stays, and so does ``_series`` if it holds one."""
+    for p in path.iterdir():
+        if p.name == SERIES_DIR and p.is_dir() and not p.is_symlink():
+            for q in p.iterdir():
+                if _is_study_file(q.name) and not q.is_dir():
+                    q.unlink()
+            with contextlib.suppress(OSError):  # not empty: something else is in it
+                p.rmdir()
+        elif _is_study_file(p.name) and (p.is_symlink() or not p.is_dir()):
+            p.unlink()
+
+
 class ResultStore:
     """A study's result directory, locked while this object is open.
 
@@ -213,10 +232,7 @@ class ResultStore:
             self.lock = StudyLock(self.path)
             try:
                 if overwrite:
-                    for p in self.path.iterdir():  # only ever delete what a study wrote
-                        if p.name == LOCK_NAME:
-                            continue
-                        shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+                    _remove_study_files(self.path)
                     self._write_meta(meta)
                 else:
                     self._check_same(meta)
