@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from .._atomic import PARTIAL_MARK, write_bytes
-from ._lock import LOCK_NAME, StudyLock
+from ._lock import StudyLock
 
 __all__ = ["ResultStore", "read_results", "StudyExistsError", "CorruptPartError",
            "SERIES_DIR", "FORMAT"]
