@@ -816,12 +816,17 @@ def _run_chunked(pl: Plant, ctrl, n: int, out: np.ndarray) -> tuple[int, int]:
     the run stops, :class:`SimulationInterrupted` carries the rows complete so
     far, and the worker ends after its current chunk. Returns (status, rows)."""
     st = {"j": 0, "rc": 0, "stop": False, "exc": None}
+    from ._cancel import current
+
+    cancel = current()  # the caller's check (a studio request's deadline), between chunks
 
     def work() -> None:
         done = C.c_long(0)
         chunk = 1
         try:
             while st["j"] < n and not st["stop"]:
+                if cancel is not None:
+                    cancel()
                 j = st["j"]
                 m = min(chunk, n - j)
                 t0 = time.perf_counter()

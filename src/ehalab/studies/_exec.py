@@ -23,6 +23,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
+from .. import _cancel
+
 __all__ = ["SerialExecutor", "open_executor", "pump", "Progress", "EXECUTORS", "interrupts",
            "StudyInterrupted"]
 
@@ -278,6 +280,7 @@ def pump(ex: cf.Executor, fn: Callable, tasks: Iterator, on_done: Callable[[Any,
     try:
         while True:
             _check_flag()
+            _cancel.check()  # a studio request's deadline or its client gone
             while not exhausted and len(inflight) < max_inflight:
                 try:
                     task = next(it)

@@ -17,7 +17,7 @@ import webbrowser
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["serve", "background", "create_app", "Studio", "Limits"]
+__all__ = ["serve", "background", "create_app", "Studio", "Limits", "allowed_hosts"]
 
 try:
     import starlette  # noqa: F401
@@ -27,7 +27,7 @@ except ImportError as exc:  # one line naming the extra
     raise ImportError(f"ehalab studio needs {exc.name}: pip install \"ehalab[studio]\"") from None
 
 from .api import Limits  # noqa: E402
-from .server import Studio, create_app  # noqa: E402
+from .server import Studio, allowed_hosts, create_app, guarded_server  # noqa: E402
 
 
 def _bind(host: str, port: int) -> socket.socket:
@@ -42,6 +42,17 @@ def _bind(host: str, port: int) -> socket.socket:
                          "pick another port (--port 0: any free one)") from None
     sock.listen(64)
     return sock
+
+
+def _is_loopback(host: str) -> bool:
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
 
 
 def serve(scenario: str | None = None, host: str = "127.0.0.1", port: int = 8765,
@@ -62,21 +73,19 @@ def serve(scenario: str | None = None, host: str = "127.0.0.1", port: int = 8765
     limits : Limits, optional
         Request, run-length and concurrency bounds.
     """
-    loopback = host in ("127.0.0.1", "localhost", "::1")
-    allowed = ("127.0.0.1", "localhost", "::1", "[::1]") if loopback else ("*",)
+    allowed = allowed_hosts(host)
     studio = Studio(scenario, limits, allowed_hosts=allowed)
     sock = _bind(host, port)
     port = sock.getsockname()[1]
     shown = "127.0.0.1" if host in ("0.0.0.0", "::") else host
     url = f"http://{'[' + shown + ']' if ':' in shown else shown}:{port}/"
-    if not loopback:
-        print(f"ehalab studio: WARNING: listening on {host}:{port}, open to the network: anyone "
-              "who can reach this machine can run simulations here (the page has no login). "
-              "Use the default 127.0.0.1 unless you mean it.", file=sys.stderr)
+    if not _is_loopback(host):
+        print(f"ehalab studio: WARNING: listening on {host}:{port}, open to the network: "
+              "anyone who can connect to this address can run simulations here (the page has "
+              f"no login; the Host names accepted are {', '.join(allowed)}). Use the default "
+              "127.0.0.1 unless you mean it.", file=sys.stderr)
     print(f"ehalab studio: {url}  (Ctrl+C to stop)", flush=True)
-    config = uvicorn.Config(create_app(studio), log_level="warning", limit_concurrency=64,
-                            timeout_keep_alive=30)
-    server = uvicorn.Server(config)
+    server = guarded_server(create_app(studio), studio)
     if open_browser:
         threading.Timer(0.5, webbrowser.open, args=(url,)).start()
     try:
@@ -110,7 +119,7 @@ def background(scenario: str | None = None, limits: Limits | None = None,
     """
     studio = Studio(scenario, limits, workers=workers)
     sock = _bind("127.0.0.1", 0)
-    server = uvicorn.Server(uvicorn.Config(create_app(studio), log_level="warning"))
+    server = guarded_server(create_app(studio), studio)
     th = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     th.start()
     try:

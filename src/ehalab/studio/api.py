@@ -114,6 +114,18 @@ class Limits:
         Distributions of one robustness request.
     max_concurrent : int
         Runs (or studies) in progress at once.
+    max_steps : int
+        Integration steps of one run: ``sim.max_steps`` (per control sample) and,
+        for ``rk4``, ``sim.duration / sim.step`` (the whole run) at most this.
+    max_seconds : float
+        Wall-clock seconds of one request's work (runs, a robustness study, an
+        export); a request past it, or whose client went away, is stopped.
+    header_timeout : float
+        Seconds a client may take to send a request's headers.
+    body_timeout : float
+        Seconds a client may take to send a request's body.
+    max_connections : int
+        Open connections at once (uvicorn answers 503 beyond).
     """
 
     max_body: int = 64 * 1024       #: bytes of one request body
@@ -123,6 +135,11 @@ class Limits:
     max_runs: int = 200             #: Monte Carlo draws of one robustness request
     max_dists: int = 16             #: distributions of one robustness request
     max_concurrent: int = 2         #: runs (or studies) in progress at once
+    max_steps: int = 2_000_000      #: integration steps of one run (about 7 s of rk4)
+    max_seconds: float = 30.0       #: wall-clock seconds of one request's work
+    header_timeout: float = 10.0    #: seconds to send a request's headers
+    body_timeout: float = 10.0      #: seconds to send a request's body
+    max_connections: int = 64       #: open connections at once
 
 
 @dataclass
@@ -139,6 +156,8 @@ class Request:
     runs: int = 50
     seed: int = 0
     pin: Request | None = None
+    #: the server's cancellation check (deadline, client gone, shutdown); raises
+    cancel: Any = None
 
 
 class Catalogue:
@@ -270,6 +289,21 @@ def _key_in(msg: str, keys: list[str]) -> str | None:
     return max(hits, key=len) if hits else None
 
 
+def _check_cost(sc: Scenario, limits: Limits) -> None:
+    """Refuse a run whose integration steps alone exceed the studio's budget."""
+    if sc["sim.max_steps"] > limits.max_steps:
+        raise StudioError(f"sim.max_steps = {sc['sim.max_steps']:g} is above the studio's limit "
+                          f"{limits.max_steps:,} (use ehalab run for such runs)",
+                          key="sim.max_steps")
+    if sc["sim.solver"] == "rk4":
+        steps = sc["sim.duration"] / sc["sim.step"]
+        if steps > limits.max_steps:
+            raise StudioError(f"sim.step = {sc['sim.step']:g} s: rk4 over sim.duration = "
+                              f"{sc['sim.duration']:g} s takes {steps:,.0f} steps, above the "
+                              f"studio's limit {limits.max_steps:,} (a larger step, a shorter "
+                              "run, an adaptive solver, or ehalab run)", key="sim.step")
+
+
 def parse_request(body: Any, cat: Catalogue, limits: Limits, robust: bool = False,
                   _nested: bool = False) -> Request:
     """Validate a request body (the decoded JSON) and build its scenario.
@@ -334,6 +368,7 @@ def parse_request(body: Any, cat: Catalogue, limits: Limits, robust: bool = Fals
     if n > limits.max_samples:
         raise StudioError(f"sim.duration / sim.sample_time = {n - 1} samples is above the studio's "
                           f"limit {limits.max_samples - 1}", key="sim.sample_time")
+    _check_cost(sc, limits)
     req = Request(body.get("scenario", cat.first), sc, list(ctrls), dict(ov),
                   seq=_int_field(body, "seq", 0, 0, 2**53), client=str(body.get("client", ""))[:64])
     if robust or "dists" in body:  # a figure export may carry the band's study
@@ -378,6 +413,8 @@ def run_one(sc: Scenario, controller: str):
         return simulate(sc, controller)
     except SimulationError as exc:
         raise StudioError(f"{controller}: {exc}", status=422) from None
+    except StudioError:  # the request's cancellation (deadline, client gone, shutdown)
+        raise
     except (ScenarioError, ValueError) as exc:
         raise StudioError(f"{controller}: {exc}", key=_key_in(str(exc), list(sc.values))) from None
 
@@ -394,8 +431,11 @@ def metric_units() -> dict[str, str]:
 def run_payload(req: Request) -> dict[str, Any]:
     """Run every controller of ``req``: series, ``Result.metrics()`` and the scenario's
     values (so the page shows what the schema made of its inputs)."""
+    from .._cancel import scope
+
     def one(c: str) -> dict[str, Any]:
-        res = run_one(req.scenario, c)
+        with scope(req.cancel):
+            res = run_one(req.scenario, c)
         return {"controller": c, "series": {k: f64(res[k]) for k in SERIES if k in res.data},
                 "metrics": _clean(res.metrics()), "stats": res.stats}
 
@@ -439,6 +479,8 @@ def robustness(req: Request, executor: Any) -> dict[str, Any]:
             res = studies.montecarlo(req.scenario, req.controllers[0], runs=req.runs, dists=dists,
                                      seed=req.seed, output=out, executor=executor,
                                      series=["t", "x"], progress=False)
+        except StudioError:  # the request's cancellation
+            raise
         except (ScenarioError, ValueError) as exc:
             raise StudioError(f"robustness: {exc}", key="dists") from None
         ser = studies.read_results(out, series=True)
