@@ -22,7 +22,7 @@ __all__ = ["serve", "background", "create_app", "Studio", "Limits", "allowed_hos
 try:
     import starlette  # noqa: F401
     import tomli_w  # noqa: F401
-    import uvicorn
+    import uvicorn  # noqa: F401  (studio_mod.uvicorn: tests patch its Server)
 except ImportError as exc:  # one line naming the extra
     raise ImportError(f"ehalab studio needs {exc.name}: pip install \"ehalab[studio]\"") from None
 
