@@ -8,6 +8,7 @@ set, the reserved result columns of the C loop (``EHA_SIM_COLUMNS``)."""
 
 from __future__ import annotations
 
+import json
 import shutil
 import xml.etree.ElementTree as ET
 import zipfile
@@ -393,3 +394,55 @@ def test_output_onto_a_symlink_replaces_the_link(tmp_path, capsys):
     assert cli(capsys, "run", "case1-step-100kg", "-s", "sim.duration=0.1 s", "-o",
                dangling)[0] == 0
     assert not dangling.is_symlink() and not (tmp_path / "elsewhere").exists()
+
+
+# ---------------------------------------------------------------------------
+# 18. `ehalab bench` stops on the first Ctrl-C / SIGTERM, keeps what finished, resumes
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_bench_stops_on_first_signal_and_resumes(tmp_path, sig):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import subprocess_env
+
+    argv = [sys.executable, "-m", "ehalab", "bench", "--quick", "--cases", "case1-step-100kg",
+            "--controllers", "pid", "afsmc-ff", "--mc-runs", "24", "--workers", "1",
+            "--no-progress", "--out"]
+    out = tmp_path / "b"
+    p = subprocess.Popen(argv + [str(out)], stderr=subprocess.PIPE, text=True,
+                         env=subprocess_env())
+    try:
+        deadline = time.monotonic() + 120
+        while (not list(out.glob("runs/*/*/*.parquet/part-*")) and p.poll() is None
+               and time.monotonic() < deadline):
+            time.sleep(0.05)
+        assert p.poll() is None, p.stderr.read()
+        t0 = time.monotonic()
+        p.send_signal(getattr(signal, sig))
+        p.wait(timeout=30)
+        stopped = time.monotonic() - t0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    err = p.stderr.read()
+    assert p.returncode == 128 + getattr(signal, sig), err
+    assert stopped < 3, stopped  # within 1 s on a quiet machine; a hang bound here
+    assert "runs stored in" in err and "--resume" in err and "Traceback" not in err, err
+    assert not (out / "league.json").exists()
+    kept = len(list(out.glob("runs/*/*/*.parquet/part-*")))
+    assert kept >= 1
+    if sig == "SIGTERM":  # the resume is the same as after SIGINT: checked once
+        return
+    r = subprocess.run(argv + [str(out), "--resume"], capture_output=True, text=True,
+                       env=subprocess_env(), timeout=300)
+    assert r.returncode == 0, r.stderr
+    clean = tmp_path / "clean"
+    r = subprocess.run(argv + [str(clean)], capture_output=True, text=True,
+                       env=subprocess_env(), timeout=300)
+    assert r.returncode == 0, r.stderr
+    got = json.loads((out / "league.json").read_text())
+    want = json.loads((clean / "league.json").read_text())
+    assert got["cases"] == want["cases"]

@@ -343,6 +343,41 @@ def _run_job(job, out: Path, executor, resume: bool, seed: int):
     return df, r.new_runs
 
 
+def stored_runs(out: str | Path) -> int:
+    """Runs stored in a bench's ``out/runs`` (its studies' finished parts)."""
+    return sum(int(p.name.split("-")[3]) for p in Path(out).glob("runs/*/*/*.parquet/part-*"))
+
+
+def _run_jobs(jobs, out: Path, ex, resume: bool, seed: int, threads: int):
+    """Yield ``(df, new_runs, job)`` per job, in order, running them on ``threads``
+    threads; the main thread checks the stop flag every 0.2 s while it waits, and
+    on a stop cancels the jobs not started and lets the running ones stop (their
+    studies see the same flag) before it re-raises."""
+    import concurrent.futures as cf
+
+    from .studies._exec import _check_flag
+
+    pool = ThreadPoolExecutor(max_workers=threads)
+    futs = []
+    try:
+        futs = [pool.submit(_run_job, j, out, ex, resume, seed) for j in jobs]
+        for f, j in zip(futs, jobs, strict=True):
+            while True:
+                try:
+                    df, n_new = f.result(timeout=0.2)
+                    break
+                except cf.TimeoutError:
+                    _check_flag()
+            yield df, n_new, j
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        # the running studies store what finished, then stop (cancelled futures never
+        # count as done for cf.wait: leave them out)
+        cf.wait([f for f in futs if not f.cancelled()], timeout=5)
+        raise
+    pool.shutdown(wait=True)
+
+
 def bench(out: str | Path = "bench-out", *, quick: bool = False,
           cases: Sequence[str] | None = None, controllers: Sequence[str] | None = None,
           mc_runs: int | None = None, workers: int | None = None, executor: Any = None,
@@ -403,17 +438,22 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     frames: list = []
     new_runs = 0
     lock = threading.Lock()
-    with studies.open_executor(executor, workers, scheduler) as (ex, nw):
+    from .studies._exec import interrupts
+
+    # SIGINT / SIGTERM set the studies' flag: every study thread stops at its next check
+    # (0.2 s) keeping its finished batches, the jobs not started are cancelled
+    with interrupts(), studies.open_executor(executor, workers, scheduler) as (ex, nw):
         bar = studies.Progress(total, 0, desc="bench", enabled=progress)
         try:
-            with ThreadPoolExecutor(max_workers=max(2, 2 * nw)) as pool:
-                futs = [pool.submit(_run_job, j, out, ex, resume, seed) for j in jobs]
-                for f, j in zip(futs, jobs, strict=True):
-                    df, n_new = f.result()
-                    with lock:
-                        frames.append(df)
-                        new_runs += n_new
-                        bar.update(j[6])
+            for df, n_new, j in _run_jobs(jobs, out, ex, resume, seed, max(2, 2 * nw)):
+                with lock:
+                    frames.append(df)
+                    new_runs += n_new
+                    bar.update(j[6])
+        except studies.StudyInterrupted as exc:
+            exc.path, exc.total = out / "runs", total
+            exc.stored = stored_runs(out)
+            raise
         finally:
             bar.close()
     runs = pd.concat(frames, ignore_index=True)
@@ -580,6 +620,19 @@ def tune_gains(names: Sequence[str] | None = None, trials: int | None = None,
 # CLI
 # ---------------------------------------------------------------------------
 def _cmd_bench(a) -> int:
+    from .studies import StudyInterrupted
+
+    try:
+        return _bench_cli(a)
+    except StudyInterrupted as exc:
+        out = a.out or "bench-out"
+        print(f"ehalab: interrupted ({exc}): {getattr(exc, 'stored', stored_runs(out))} runs "
+              f"stored in {out}/runs; continue with the same command and --resume",
+              file=sys.stderr)
+        return 128 + exc.signum
+
+
+def _bench_cli(a) -> int:
     if a.tune_gains:
         g = tune_gains(workers=a.workers, executor=a.executor, progress=not a.no_progress)
         text = json.dumps(g, indent=1)
