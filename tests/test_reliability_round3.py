@@ -446,3 +446,17 @@ def test_bench_stops_on_first_signal_and_resumes(tmp_path, sig):
     got = json.loads((out / "league.json").read_text())
     want = json.loads((clean / "league.json").read_text())
     assert got["cases"] == want["cases"]
+
+
+# ---------------------------------------------------------------------------
+# 16. names printed to a terminal are escaped
+# ---------------------------------------------------------------------------
+def test_scenario_name_cannot_drive_the_terminal(tmp_path, capsys):
+    sc = tmp_path / "s.toml"
+    sc.write_text('name = "x\\u001b[2J\\u001b]52;c;ZXZpbA==\\u0007\\u202ey"\n'
+                  '[plant.load]\nmass = "100 kg"\n')
+    rc, out, _ = cli(capsys, "run", sc, "-s", "sim.duration=0.1 s")
+    assert rc == 0 and "\x1b" not in out and "\x07" not in out and "\u202e" not in out
+    assert "x\\x1b[2J\\x1b]52;c;ZXZpbA==\\x07\\u202ey" in out
+    rc, _, err = cli(capsys, "run", sc, "-s", "plant.load.mass=\x1b[31mred")
+    assert rc == 2 and "\x1b" not in err and "\\x1b[31mred" in err

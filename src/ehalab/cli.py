@@ -9,6 +9,8 @@ import contextlib
 import os
 import sys
 
+from ._text import printable
+
 __all__ = ["main"]
 
 
@@ -44,7 +46,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     else:
         print(f"({len(res.t)} samples computed and not kept: -o run.csv, .parquet or .mat writes "
               "them, --plot draws them)")
-    print(res.summary())
+    print(printable(res.summary()))  # the scenario's name comes from its file
     if a.plot is not None:
         _plot_out(res.data, None, a.plot or None, f"{sc.name} / {res.controller}")
     return 0
@@ -212,7 +214,7 @@ def _signals_and_warnings():
     import warnings
 
     def show(message, category, filename, lineno, file=None, line=None):
-        print(f"ehalab: warning: {message}", file=sys.stderr)
+        print(printable(f"ehalab: warning: {message}"), file=sys.stderr)
 
     main_thread = threading.current_thread() is threading.main_thread()
     old_term = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
@@ -265,19 +267,19 @@ def main(argv: list[str] | None = None) -> int:
         msg = str(exc)
         if isinstance(exc, ModuleNotFoundError) and hint(exc.name or ""):
             msg = hint(exc.name or "")
-        print(f"ehalab: error: {msg}", file=sys.stderr)
+        print(printable(f"ehalab: error: {msg}"), file=sys.stderr)
         return 2
     except OSError as exc:  # full disk, permissions: the earlier output is intact
         if isinstance(exc, BrokenPipeError):
             return _broken_pipe()
         if debug:
             raise
-        print(f"ehalab: error: {exc.strerror or exc}"
-              f"{f': {exc.filename}' if exc.filename else ''} (nothing was overwritten)",
-              file=sys.stderr)
+        print(printable(f"ehalab: error: {exc.strerror or exc}"
+                        f"{f': {exc.filename}' if exc.filename else ''} (nothing was "
+                        "overwritten)"), file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
-        print(f"ehalab: {exc or 'interrupted'}", file=sys.stderr)
+        print(printable(f"ehalab: {exc or 'interrupted'}"), file=sys.stderr)
         return 130
     except _Terminated:
         print("ehalab: terminated (SIGTERM); no output was left half-written", file=sys.stderr)
@@ -285,8 +287,8 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # anything else: one clear line, the traceback on request
         if debug:
             raise
-        print(f"ehalab: error: {type(exc).__name__}: {exc} (--debug shows the traceback)",
-              file=sys.stderr)
+        print(printable(f"ehalab: error: {type(exc).__name__}: {exc} (--debug shows the "
+                        "traceback)"), file=sys.stderr)
         return 2
 
 
