@@ -460,3 +460,83 @@ def test_scenario_name_cannot_drive_the_terminal(tmp_path, capsys):
     assert "x\\x1b[2J\\x1b]52;c;ZXZpbA==\\x07\\u202ey" in out
     rc, _, err = cli(capsys, "run", sc, "-s", "plant.load.mass=\x1b[31mred")
     assert rc == 2 and "\x1b" not in err and "\\x1b[31mred" in err
+
+
+# ---------------------------------------------------------------------------
+# 19. the other unclear errors
+# ---------------------------------------------------------------------------
+def test_plot_without_x_ref_and_plot_errors_name_the_file(tmp_path, capsys):
+    run = tmp_path / "r.csv"
+    run.write_text("t,x,u\n0,0.01,0\n0.1,0.02,1\n")
+    rc, out, _ = cli(capsys, "plot", run, "-o", tmp_path / "r.png")
+    assert rc == 0 and (tmp_path / "r.png").stat().st_size > 0
+    rc, _, err = cli(capsys, "plot", run, "--signals", "x_ref", "-o", tmp_path / "r2.png")
+    assert rc == 2 and str(run) in err and "'x_ref': not a column" in err
+
+
+@pytest.mark.parametrize("argv, opt", [
+    (["run", "case1-step-100kg", "-s", "sim.duration=0.1 s", "--plot"], "figure file"),
+    (["linearize", "case1-step-100kg", "--bode"], "figure file"),
+    (["tune", "case1-step-100kg", "-c", "pid", "--param", "controller.pid.kp=1:2",
+      "--trials", "2", "--write-scenario"], "--write-scenario"),
+])
+def test_missing_output_folder_found_before_the_work(tmp_path, capsys, monkeypatch, argv, opt):
+    import importlib
+
+    from ehalab import studies as st_mod
+
+    sim_mod = importlib.import_module("ehalab.simulate")  # ehalab.simulate is the function
+    linearize = importlib.import_module("ehalab.linearize")
+
+    def boom(*a, **k):
+        raise AssertionError("the work started before the output was checked")
+
+    monkeypatch.setattr(sim_mod, "simulate", boom)
+    monkeypatch.setattr(linearize, "linearize", boom)
+    monkeypatch.setattr(st_mod, "tune", boom)
+    target = tmp_path / "missing" / ("x.toml" if opt == "--write-scenario" else "x.png")
+    rc, _, err = cli(capsys, *argv, target)
+    assert rc == 2 and opt in err and "does not exist" in err, err
+
+
+def test_steps_back_to_the_start_and_steps_after_the_end_are_not_errors(tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    rc, stdout, err = cli(capsys, "run", "case1-step-100kg", "-s", "reference.values=[10mm]",
+                          "-s", "sim.duration=0.3 s", "-o", out)
+    assert rc == 0 and "IAE" in stdout, err
+    rc, stdout, err = cli(capsys, "run", "case2-multistep", "-s", "sim.duration=1 s", "-o", out)
+    assert rc == 0 and "overshoot" in stdout, err
+
+
+@pytest.mark.parametrize("value", ["0.7", "0.5", "1e-9"])
+def test_equilibrium_is_a_switch(value):
+    with pytest.raises(ehalab.ScenarioError, match=r"plant\.initial\.equilibrium = .*a switch"):
+        ehalab.load_scenario("case1-step-100kg", [f"plant.initial.equilibrium={value}"])
+
+
+def test_an_empty_folder_is_a_new_study_and_a_racing_one_is_named(tmp_path):
+    import subprocess
+    import sys
+
+    from conftest import subprocess_env
+
+    out = tmp_path / "r.parquet"
+    out.mkdir()
+    r = studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=80kg"], output=out,
+                      overrides=SHORT, executor="serial", progress=False)
+    assert r.new_runs == 1
+    # another study created the folder and holds its lock, not yet its _study.json
+    race = tmp_path / "race.parquet"
+    code = ("import sys, time\nfrom pathlib import Path\nfrom ehalab.studies._lock import "
+            "StudyLock\nPath(sys.argv[1]).mkdir()\nl = StudyLock(sys.argv[1])\n"
+            "print('held', flush=True)\ntime.sleep(30)\n")
+    p = subprocess.Popen([sys.executable, "-c", code, str(race)], stdout=subprocess.PIPE,
+                         text=True, env=subprocess_env())
+    try:
+        assert p.stdout.readline().strip() == "held"
+        with pytest.raises(studies.StudyLockedError, match=rf"in use by process {p.pid} "):
+            studies.sweep("case1-step-100kg", "pid", ["plant.load.mass=80kg"], output=race,
+                          overrides=SHORT, executor="serial", progress=False)
+    finally:
+        p.kill()
+        p.wait()

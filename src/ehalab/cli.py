@@ -20,6 +20,10 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
     if a.output:  # before any work: an unwritable -o must not cost a run
         check_output_path(a.output)
+    if a.plot:  # nor an unwritable --plot FIG
+        from .runplot import check_figure_path
+
+        check_figure_path(a.plot)
     sc = load_scenario(a.scenario, a.set)
     try:
         if a.plant_fmu:
@@ -73,7 +77,10 @@ def _cmd_plot(a: argparse.Namespace) -> int:
     if a.output:
         check_figure_path(a.output)
     data, units, title = read_run(a.run)
-    _plot_out(data, _signals(a.signals), a.output, title or a.run, units)
+    try:
+        _plot_out(data, _signals(a.signals), a.output, title or a.run, units)
+    except ValueError as exc:  # name the run file the signals were looked for in
+        raise ValueError(f"run file {a.run!r}: {exc}") from None
     return 0
 
 

@@ -563,6 +563,10 @@ def bode_figure(sys: Any, outputs: tuple[str, ...] = ("x", "p1")):
 
 
 def _cmd_linearize(a) -> int:
+    if a.bode:  # before the work: an unwritable --bode must not cost a linearisation
+        from .runplot import check_figure_path
+
+        check_figure_path(a.bode)
     sys = linearize(a.scenario, a.at, controller=a.controller, overrides=a.set)
     op = sys.operating_point
     print(op.describe())

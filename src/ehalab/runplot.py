@@ -89,7 +89,8 @@ def draw(fig, data: Mapping[str, np.ndarray], signals: Sequence[str] | None = No
         ``fig``.
     """
     if signals is None:
-        signals = [s for s in DEFAULT_SIGNALS if s in data or (s == "e" and "x" in data)]
+        signals = [s for s in DEFAULT_SIGNALS
+                   if s in data or (s == "e" and "x" in data and "x_ref" in data)]
     else:
         _check_signals(data, signals)
     if not signals:

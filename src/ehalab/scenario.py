@@ -390,6 +390,10 @@ class Scenario:
                 raise ScenarioError(
                     f"default_controller/compare: {name!r} is not a built-in "
                     f"({', '.join(BUILTIN_CONTROLLERS)}) nor a path/to/file.py:ClassName")
+        for key in [k for k in v if k.endswith("initial.equilibrium")]:
+            if v[key] not in (0.0, 1.0):  # a switch: 0.7 was taken as 1
+                raise ScenarioError(f"{key} = {v[key]!r}: a switch, 0 (initial.p1/p2 as given) "
+                                    "or 1 (pressures from the static force balance)")
         for key in getattr(self.circuit, "bare_volumes", ()):
             if v.get(f"plant.{key}") == 0.0:  # the node's whole capacity (docs/circuits.md)
                 raise ScenarioError(

@@ -112,10 +112,19 @@ def steady_window_start(scenario) -> float:
 
 
 def _step(s: Summary, res) -> None:
-    from .paper import step_results, step_segments
+    from .paper import step_segments
 
-    sis = step_results(res)
-    for si, (ts, x0, xf, _) in zip(sis, step_segments(res.scenario)):
+    d = res.data
+    # a "step" to the value it starts from (steps 10 -> 50 -> 50 mm, or the offset) has no
+    # overshoot or rise time, and a step after the run's end has no samples: neither is
+    # summarised as a step (the run and its file are fine; metrics.step_info would refuse)
+    segs = [(ts, x0, xf, te) for ts, x0, xf, te in step_segments(res.scenario)
+            if xf != x0 and np.count_nonzero((d["t"] >= ts) & (d["t"] < te)) >= 2]
+    if not segs:
+        _tracking(s, res)
+        return
+    sis = [metrics.step_info(d["t"], d["x"], ts, x0, xf, t_end=te) for ts, x0, xf, te in segs]
+    for si, (ts, x0, xf, _) in zip(sis, segs):
         s.steps.append({"t_step": ts, "x_initial": x0, "x_final": xf, **si.__dict__})
     worst = max(sis, key=lambda si: si.overshoot)
     settle = [si.settling_time for si in sis]
@@ -126,7 +135,6 @@ def _step(s: Summary, res) -> None:
     s.add("rise_time", math.nan if any(map(math.isnan, rise)) else max(rise), "s",
           "rise time (10-90 %)")
     s.add("steady_state_error", sis[-1].steady_state_error, "m", "steady error", 1e3, "mm")
-    d = res.data
     s.add("iae", metrics.iae(d["t"], d["x_ref"], d["x"]), "m s", "IAE", 1e3, "mm s")
 
 

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from .._atomic import PARTIAL_MARK, write_bytes
-from ._lock import StudyLock
+from ._lock import LOCK_NAME, StudyLock
 
 __all__ = ["ResultStore", "read_results", "StudyExistsError", "CorruptPartError",
            "SERIES_DIR", "FORMAT"]
@@ -220,6 +220,8 @@ class ResultStore:
         self.digest = digest(self.identity)
         self.lock: StudyLock | None = None
         meta = self.path / "_study.json"
+        if self._claim_empty(meta):
+            return
         if self.path.exists() or self.path.is_symlink():
             if not (self.path.is_dir() and meta.exists()):
                 what = "--overwrite" if overwrite else f"{self.path} exists"
@@ -253,6 +255,27 @@ class ResultStore:
                     from None
             self.lock = StudyLock(self.path)
             self._write_meta(meta)
+
+    def _claim_empty(self, meta: Path) -> bool:
+        """An existing empty directory (made by the user, or by another study a
+        moment ago: then it holds only ``_lock``) is claimed through the lock, so
+        two fresh studies racing for one folder end in one study and one clear
+        refusal naming the other process."""
+        p = self.path
+        if p.is_symlink() or not p.is_dir() or meta.exists():
+            return False
+        if {q.name for q in p.iterdir()} - {LOCK_NAME}:
+            return False
+        self.lock = StudyLock(p)  # the other study's lock: StudyLockedError naming it
+        try:
+            if meta.exists() or {q.name for q in p.iterdir()} - {LOCK_NAME}:
+                raise StudyExistsError(f"{p} was created by another study just now: pass "
+                                       "--resume to continue it once it has finished")
+            self._write_meta(meta)
+        except BaseException:
+            self.close()
+            raise
+        return True
 
     # ------------------------------------------------------------------
     def close(self) -> None:
