@@ -283,8 +283,10 @@ def test_input_connected_to_nothing_named_by_check(tmp_path, capsys, old, new, n
     other, sig = ("@u" if node == "@f" else "@f"), new.split('"')[1]
     _circuit(tmp_path, PAPER.replace(old, new) + f'\n[components.drv]\ntype = "servo"\n'
              f'in = "{other}"\nout = "{sig}"\n')
-    rc, _, err = cli(capsys, "circuit", "check", tmp_path / "c.toml")
-    assert rc == 2 and f"no port is connected to {node}" in err
+    rc, out, _ = cli(capsys, "circuit", "check", tmp_path / "c.toml")
+    assert rc == 0 and f"note: no port is connected to {node}" in out
+    other_note = f"no port is connected to {other}"
+    assert other_note not in out
 
 
 # ---------------------------------------------------------------------------

@@ -411,12 +411,6 @@ def _cmd_circuits(a) -> int:
 def _cmd_check(a) -> int:
     c = load_circuit(a.file)
     m = c.model
-    for node, what, acts in (("@u", "the actuator command", "command and controller"),
-                             ("@f", "the external force", "load.* keys")):
-        if f" {node} " not in c.netlist.replace("\n", " \n "):
-            raise CircuitError(f"{a.file}: no port is connected to {node} ({what}): a "
-                               f"scenario's {acts} would act on nothing; connect a port to "
-                               f"\"{node}\"")
     table = {p[0]: p for p in m.params}
     zero = [k for k in c.bare_volumes if table[k][2] == 0.0]
     if zero:
@@ -432,6 +426,11 @@ def _cmd_check(a) -> int:
     if missing:
         print(f"  note: no output named {', '.join(missing)}: controllers measure 0 there "
               "(name them in [outputs])")
+    for node, what, acts in (("@u", "the actuator command", "command and controller"),
+                             ("@f", "the external force", "load.* keys")):
+        if f" {node} " not in c.netlist.replace("\n", " \n "):
+            print(f"  note: no port is connected to {node} ({what}): a scenario's {acts} act "
+                  f"on nothing here (connect a port to \"{node}\" for them to act)")
     return 0
 
 
