@@ -134,9 +134,12 @@ def test_overwrite_still_replaces_a_study(tmp_path, capsys):
     assert cli(capsys, *SWEEP, "-o", out)[0] == 0
     assert (out / "_study.json").is_file()
     (out / "stale.txt").write_text("from before")
+    old_parts = sorted(out.glob("part-*.parquet"))
     rc, stdout, err = cli(capsys, *SWEEP, "-o", out, "--overwrite")
     assert rc == 0, err
-    assert not (out / "stale.txt").exists()
+    # issue 23 item 13: --overwrite removes what the study wrote, and only that
+    assert (out / "stale.txt").read_text() == "from before"
+    assert not any(p.exists() for p in old_parts if p not in set(out.glob("part-*.parquet")))
     assert json.loads((out / "_study.json").read_text())["spec"]["kind"] == "sweep"
 
 
