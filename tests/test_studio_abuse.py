@@ -25,8 +25,8 @@ from starlette.testclient import TestClient  # noqa: E402
 from conftest import subprocess_env  # noqa: E402
 from ehalab.studio import Limits, Studio, allowed_hosts, background, create_app  # noqa: E402
 
-#: a run of 1.5e6 rk4 steps (within the default step budget): about 5 s on one core
-LONG = {"sim.solver": "rk4", "sim.step": "1e-6 s", "sim.duration": "1.5 s"}
+#: a run of 1.9e6 rk4 steps (within the default step budget): about 7 s on one core
+LONG = {"sim.solver": "rk4", "sim.step": "1e-6 s", "sim.duration": "1.9 s"}
 
 
 def _post(url, token, body, timeout=30.0):
@@ -116,8 +116,10 @@ def test_first_signal_stops_the_server_with_a_run_in_flight(sig):
         time.sleep(1.0)  # the run is under way
         t0 = time.monotonic()
         p.send_signal(sig)
-        p.wait(timeout=6)
-        assert time.monotonic() - t0 < 5
+        p.wait(timeout=10)
+        took = time.monotonic() - t0
+        print(f"stopped {took:.2f} s after the signal")
+        assert took < 3  # the run alone had ~6 s to go
         s.close()
     finally:
         if p.poll() is None:

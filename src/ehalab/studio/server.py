@@ -131,7 +131,13 @@ class Studio:
             return self._pool
 
     def drop_pool(self, pool: cf.Executor) -> None:
-        """Forget ``pool`` (broken): the next request starts a new one."""
+        """Forget ``pool`` (broken): the next request starts a new one.
+
+        Parameters
+        ----------
+        pool : Executor
+            The pool a request found broken.
+        """
         with self._lock:
             if self._pool is pool:
                 self._pool = None
