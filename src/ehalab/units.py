@@ -149,6 +149,10 @@ def to_si(value: object, unit: str, key: str = "value") -> float:
     return number * one
 
 
+#: units :func:`check_unit` accepts without pint (the command units of the bundled circuits)
+_PLAIN_UNITS = frozenset({"", "1", "rad/s", "m", "m/s", "N", "Pa"})
+
+
 def check_unit(unit: str, key: str = "unit") -> str:
     """Check a unit string (a circuit's ``[command] unit``) with the parser of
     quantity strings: unit names pint knows, ``*``, ``/``, parentheses and whole
@@ -176,7 +180,7 @@ def check_unit(unit: str, key: str = "unit") -> str:
     if len(unit) > MAX_TEXT:
         raise UnitError(f"{key}: a {len(unit)}-character unit, the limit is {MAX_TEXT}")
     text = unit.strip()
-    if text in ("", "1"):
+    if text in _PLAIN_UNITS:  # no need to load pint for the units every circuit uses
         return unit
     rest = "1" + text if text.startswith("/") else text
     from pint.errors import PintError
