@@ -31,9 +31,9 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import ehalab  # noqa: E402
-from ehalab.circuit import RESERVED_COLUMNS, CircuitError, _parse  # noqa: E402
-from ehalab.scenario import ScenarioError  # noqa: E402
-from ehalab.simulate import SimulationError  # noqa: E402
+from ehalab.model.circuit import RESERVED_COLUMNS, CircuitError, _parse  # noqa: E402
+from ehalab.model.scenario import ScenarioError  # noqa: E402
+from ehalab.sim.result import SimulationError  # noqa: E402
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -19,7 +19,7 @@ import pytest
 
 import ehalab
 from ehalab import studies
-from ehalab.circuit import CircuitError, load_circuit
+from ehalab.model.circuit import CircuitError, load_circuit
 from ehalab.cli import main
 
 SHORT = {"sim.duration": "0.1 s"}
@@ -487,13 +487,14 @@ def test_missing_output_folder_found_before_the_work(tmp_path, capsys, monkeypat
 
     from ehalab import studies as st_mod
 
-    sim_mod = importlib.import_module("ehalab.simulate")  # ehalab.simulate is the function
-    linearize = importlib.import_module("ehalab.linearize")
+    sim_mod = importlib.import_module("ehalab.sim.simulate")  # ehalab.simulate is the function
+    linearize = importlib.import_module("ehalab.analysis.linearize")
 
     def boom(*a, **k):
         raise AssertionError("the work started before the output was checked")
 
     monkeypatch.setattr(sim_mod, "simulate", boom)
+    monkeypatch.setattr("ehalab.model.scenario.load_scenario", boom)
     monkeypatch.setattr(linearize, "linearize", boom)
     monkeypatch.setattr(st_mod, "tune", boom)
     target = tmp_path / "missing" / ("x.toml" if opt == "--write-scenario" else "x.png")

@@ -26,7 +26,7 @@ from typing import Any
 from .. import _cancel
 
 __all__ = ["SerialExecutor", "open_executor", "pump", "Progress", "EXECUTORS", "interrupts",
-           "StudyInterrupted"]
+           "StudyInterrupted", "cpu_count", "check_stop", "quiet_worker"]
 
 EXECUTORS = ("processes", "dask", "serial")
 
@@ -80,6 +80,13 @@ def _check_flag() -> None:
         raise StudyInterrupted(_FLAG[0])
 
 
+def check_stop() -> None:
+    """Raise :class:`StudyInterrupted` if SIGINT / SIGTERM arrived inside
+    :func:`interrupts` (for loops that wait on studies from another thread, as
+    ``ehalab bench`` does)."""
+    _check_flag()
+
+
 def _signal_behind_lost_workers(grace: float = 0.5) -> None:
     """A lost executor right after a SIGTERM to the whole process group (a
     terminal or a job manager stopping the study and its workers together) is
@@ -112,6 +119,18 @@ def _quiet_worker(parent: int) -> None:
             os._exit(1)
 
 
+def quiet_worker(parent: int) -> None:
+    """Initialiser of worker processes of any pool: they ignore Ctrl-C (the parent
+    handles it) and, on Linux, die with the parent process ``parent``.
+
+    Parameters
+    ----------
+    parent : int
+        The parent's pid (``os.getpid()`` where the pool is made).
+    """
+    _quiet_worker(parent)
+
+
 class SerialExecutor(cf.Executor):
     """Runs each submitted call at once, in the calling process."""
 
@@ -133,7 +152,8 @@ class SerialExecutor(cf.Executor):
         return fut
 
 
-def _cpus() -> int:
+def cpu_count() -> int:
+    """The CPUs this process may run on (its affinity mask; else ``os.cpu_count()``)."""
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover
@@ -177,7 +197,7 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
     if executor is None:
         executor = "dask" if scheduler else "processes"
     if isinstance(executor, cf.Executor):
-        yield executor, workers or getattr(executor, "_max_workers", None) or _cpus()
+        yield executor, workers or getattr(executor, "_max_workers", None) or cpu_count()
         return
     if hasattr(executor, "get_executor") and hasattr(executor, "nthreads"):  # dask Client
         yield executor.get_executor(), workers or sum(executor.nthreads().values())
@@ -187,7 +207,7 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
         yield SerialExecutor(), 1
         return
     if executor == "processes":
-        n = workers or _cpus()
+        n = workers or cpu_count()
         ex = cf.ProcessPoolExecutor(max_workers=n, initializer=_quiet_worker,
                                     initargs=(os.getpid(),))
         try:
@@ -214,7 +234,7 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
             if threading.current_thread() is threading.main_thread() else None
         try:
             # no dashboard; its HTTP server on a free port (8787 may be another's)
-            cluster = LocalCluster(n_workers=workers or _cpus(), threads_per_worker=1,
+            cluster = LocalCluster(n_workers=workers or cpu_count(), threads_per_worker=1,
                                    processes=True, dashboard_address=None,
                                    scheduler_kwargs={"dashboard": False,
                                                      "dashboard_address": "127.0.0.1:0"},

@@ -121,13 +121,13 @@ class Studio:
             if self._pool is None:
                 import os
 
-                from ..studies._exec import _cpus, _quiet_worker
+                from ..studies import cpu_count, quiet_worker
 
-                n = self.workers or _cpus()
+                n = self.workers or cpu_count()
                 # workers ignore Ctrl-C and die with the server (PR_SET_PDEATHSIG on Linux)
                 self._pool = cf.ProcessPoolExecutor(
                     max_workers=n, mp_context=multiprocessing.get_context("spawn"),
-                    initializer=_quiet_worker, initargs=(os.getpid(),))
+                    initializer=quiet_worker, initargs=(os.getpid(),))
             return self._pool
 
     def drop_pool(self, pool: cf.Executor) -> None:
@@ -386,7 +386,7 @@ async def _meta(request: Request) -> Response:
     bad = _check(st, request)
     if bad is not None:
         return bad
-    from ..plots import COLORS
+    from ..paper.plots import COLORS
 
     return JSONResponse({"controllers": api.form_schema()["controllers"],
                          "scenarios": st.catalogue.labels(), "circuits": st.catalogue.circuits(),

@@ -18,7 +18,7 @@ What is compared (docs/controllers.md, sections 14-18, and docs/bench.md):
 * :data:`CASES`: the paper's cases (:data:`PAPER_CASES`) and a step and a sine
   case on each other bundled circuit (:data:`CIRCUIT_CASES`); a controller runs
   on a circuit where it applies, with the nominal model from the circuit
-  (:mod:`ehalab.bench_circuits`), and is an n/a row elsewhere. Every controller
+  (:mod:`ehalab.bench.circuits`), and is an n/a row elsewhere. Every controller
   sees the same reference: on step cases every controller (PID included) gets
   the same third-order prefilter (``prefilter_tau`` = 0.3 s), on sine cases
   none does.
@@ -68,7 +68,7 @@ class Entry:
     name : str
         League name.
     builtin : str
-        Built-in controller (:func:`ehalab.controllers.builtin_controllers`).
+        Built-in controller (:func:`ehalab.sim.controllers.builtin_controllers`).
     label : str
         What it is, in a few words.
     gains : dict
@@ -79,7 +79,7 @@ class Entry:
     paper : bool
         The paper's controller as the paper gives it (not tuned here).
     model : str
-        Its nominal plant model, a key of :data:`ehalab.bench_circuits.MODELS`
+        Its nominal plant model, a key of :data:`ehalab.bench.circuits.MODELS`
         (``"none"``, ``"velocity"``, ``"third-order"``, ``"pump-force"``): decides
         the circuits it applies to (docs/bench.md, "Circuits").
     needs : tuple of str
@@ -238,7 +238,7 @@ def _entry(name: str) -> Entry:
 
 @cache
 def _is_step(case: str) -> bool:
-    from .scenario import load_scenario
+    from ..model.scenario import load_scenario
 
     return load_scenario(case)["reference.kind"] == "steps"
 
@@ -246,7 +246,7 @@ def _is_step(case: str) -> bool:
 @cache
 def _case_info(case: str) -> tuple[float, frozenset]:
     """Duration [s] and scenario keys of a case."""
-    from .scenario import load_scenario, schema
+    from ..model.scenario import load_scenario, schema
 
     sc = load_scenario(case)
     return sc["sim.duration"], frozenset(schema(sc.circuit))
@@ -255,7 +255,7 @@ def _case_info(case: str) -> tuple[float, frozenset]:
 def _case_overrides(case: str, entry: Entry, quick: bool) -> tuple[dict, float | None]:
     """Overrides of a case for a controller, and its metrics window start (the second
     half of a sine case's run)."""
-    from .bench_circuits import circuit_overrides
+    from .circuits import circuit_overrides
 
     ov = dict(entry.gains)
     step = _is_step(case)
@@ -279,7 +279,7 @@ def case_variants(case: str, variants: Sequence[Variant] | None = None) -> list[
 def mc_dists(case: str) -> list[str]:
     """The Monte Carlo of a case: :data:`MC_DISTS` on its circuit's keys and
     :data:`MC_CIRCUIT_DISTS` of its circuit."""
-    from .bench_circuits import nominal_model
+    from .circuits import nominal_model
 
     keys = _case_info(case)[1]
     return ([d for d in MC_DISTS if d.split("=")[0] in keys]
@@ -288,7 +288,7 @@ def mc_dists(case: str) -> list[str]:
 
 def not_applicable(name: str, case: str) -> str | None:
     """Why bench controller ``name`` does not apply to ``case`` (one line), or None."""
-    from .bench_circuits import not_applicable as na
+    from .circuits import not_applicable as na
 
     return na(_entry(name), case)
 
@@ -321,7 +321,7 @@ def _study_path(out: Path, case: str, e: Entry, what: str) -> Path:
 
 
 def _run_job(job, out: Path, executor, resume: bool, seed: int):
-    from . import studies
+    from .. import studies
 
     kind, case, e, v, ov, t0, _ = job
     what = v.name if kind == "sweep" else "montecarlo"
@@ -355,7 +355,7 @@ def _run_jobs(jobs, out: Path, ex, resume: bool, seed: int, threads: int):
     studies see the same flag) before it re-raises."""
     import concurrent.futures as cf
 
-    from .studies._exec import _check_flag
+    from ..studies import check_stop
 
     pool = ThreadPoolExecutor(max_workers=threads)
     futs = []
@@ -367,7 +367,7 @@ def _run_jobs(jobs, out: Path, ex, resume: bool, seed: int, threads: int):
                     df, n_new = f.result(timeout=0.2)
                     break
                 except cf.TimeoutError:
-                    _check_flag()
+                    check_stop()
             yield df, n_new, j
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
@@ -408,14 +408,14 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     progress : bool
         Progress bar over all runs.
     margins : bool
-        Add the frequency-domain section (:mod:`ehalab.margins`).
+        Add the frequency-domain section (:mod:`ehalab.analysis.margins`).
 
     Returns
     -------
     dict
         The league (as written to ``league.json``), with ``files`` and ``elapsed_s``.
     """
-    from . import studies
+    from .. import studies
 
     t_begin = time.perf_counter()
     out = Path(out)
@@ -438,7 +438,7 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     frames: list = []
     new_runs = 0
     lock = threading.Lock()
-    from .studies._exec import interrupts
+    from ..studies import interrupts
 
     # SIGINT / SIGTERM set the studies' flag: every study thread stops at its next check
     # (0.2 s) keeping its finished batches, the jobs not started are cancelled
@@ -467,12 +467,12 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     lg["controllers"] = {e.name: {"builtin": e.builtin, "label": e.label, "paper": e.paper,
                                   "gains": e.gains} for e in CONTROLLERS if e.name in names}
     if margins:
-        from . import margins as mg
+        from ..analysis import margins as mg
 
         lg["margins"] = mg.table([_entry(n) for n in names])
     lg["new_runs"] = new_runs
     lg["elapsed_s"] = time.perf_counter() - t_begin
-    from . import bench_report
+    from . import report as bench_report
 
     lg["files"] = bench_report.write(out, lg, runs)
     return lg
@@ -518,7 +518,7 @@ def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False
         (SI); each case its ``circuit``, ``nominal_model``, ``variants`` and
         ``mc_dists``.
     """
-    from .bench_circuits import nominal_model
+    from .circuits import nominal_model
 
     out: dict = {"cases": {}}
     for case in cases:
@@ -596,7 +596,7 @@ def tune_gains(names: Sequence[str] | None = None, trials: int | None = None,
     dict
         ``{name: {gain: value}}`` (SI), to paste into :data:`TUNED`.
     """
-    from . import studies
+    from .. import studies
 
     out = {}
     for name in names or list(TUNING["params"]):
@@ -620,7 +620,7 @@ def tune_gains(names: Sequence[str] | None = None, trials: int | None = None,
 # CLI
 # ---------------------------------------------------------------------------
 def _cmd_bench(a) -> int:
-    from .studies import StudyInterrupted
+    from ..studies import StudyInterrupted
 
     try:
         return _bench_cli(a)
@@ -637,7 +637,7 @@ def _bench_cli(a) -> int:
         g = tune_gains(workers=a.workers, executor=a.executor, progress=not a.no_progress)
         text = json.dumps(g, indent=1)
         if a.out:
-            from ._atomic import write_text
+            from .._atomic import write_text
 
             Path(a.out).mkdir(parents=True, exist_ok=True)
             write_text(Path(a.out) / "tuned.json", text)
