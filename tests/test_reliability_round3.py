@@ -19,8 +19,8 @@ import pytest
 
 import ehalab
 from ehalab import studies
-from ehalab.model.circuit import CircuitError, load_circuit
 from ehalab.cli import main
+from ehalab.model.circuit import CircuitError, load_circuit
 
 SHORT = {"sim.duration": "0.1 s"}
 PAPER = Path(str(resources.files("ehalab") / "circuits" / "eha-paper.toml")).read_text()
