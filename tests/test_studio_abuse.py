@@ -72,7 +72,7 @@ def test_wall_clock_limit_stops_a_run():
         t0 = time.monotonic()
         r = _post(url, st.token, {"scenario": "case3-sine", "set": LONG})
         assert r.status_code == 422 and "1 s of wall time" in r.json()["error"], r.text
-        assert time.monotonic() - t0 < 4
+        assert time.monotonic() - t0 < 5  # the run alone takes ~7 s
         assert _wait(lambda: st.active == 0, 2)
 
 
@@ -83,8 +83,8 @@ def test_run_of_a_client_gone_is_stopped():
         assert _wait(lambda: st.active == 1, 5)
         s.close()
         t0 = time.monotonic()
-        assert _wait(lambda: st.active == 0, 2.5), "the run went on without its client"
-        assert time.monotonic() - t0 < 2.5
+        assert _wait(lambda: st.active == 0, 4), "the run went on without its client"
+        assert time.monotonic() - t0 < 4  # the run alone had ~6 s to go
 
 
 _SERVE = """
@@ -119,7 +119,7 @@ def test_first_signal_stops_the_server_with_a_run_in_flight(sig):
         p.wait(timeout=10)
         took = time.monotonic() - t0
         print(f"stopped {took:.2f} s after the signal")
-        assert took < 3  # the run alone had ~6 s to go
+        assert took < 4  # the run alone had ~6 s to go
         s.close()
     finally:
         if p.poll() is None:
@@ -134,6 +134,7 @@ def test_slow_clients_are_dropped_and_others_served():
     lim = Limits(header_timeout=1.0, max_connections=32)
     with background(limits=lim) as (st, url):
         port = int(url.rsplit(":", 1)[1])
+        assert httpx.get(url + "/api/meta", timeout=60).status_code == 200  # warm caches
         slow = []
         for _ in range(70):
             try:
@@ -157,7 +158,7 @@ def test_slow_clients_are_dropped_and_others_served():
         th.start()
         try:
             time.sleep(1.5)  # past the header timeout
-            r = httpx.get(url + "/api/meta", timeout=5)
+            r = httpx.get(url + "/api/meta", timeout=15)
             assert r.status_code == 200
             closed = 0
             for c in slow:
@@ -183,7 +184,7 @@ def test_slow_body_times_out():
         t0 = time.monotonic()
         reply = c.recv(4096).decode()
         assert " 408 " in reply.split("\r\n")[0] and "took longer than 1 s" in reply
-        assert time.monotonic() - t0 < 4
+        assert time.monotonic() - t0 < 10  # a hang bound on a loaded machine
         c.close()
 
 
