@@ -485,7 +485,7 @@ def test_plot_without_x_ref_and_plot_errors_name_the_file(tmp_path, capsys):
 def test_missing_output_folder_found_before_the_work(tmp_path, capsys, monkeypatch, argv, opt):
     import importlib
 
-    from ehalab import studies as st_mod
+    st_mod = importlib.import_module("ehalab.studies._tune")
 
     sim_mod = importlib.import_module("ehalab.sim.simulate")  # ehalab.simulate is the function
     linearize = importlib.import_module("ehalab.analysis.linearize")
