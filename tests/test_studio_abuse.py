@@ -182,7 +182,13 @@ def test_slow_body_times_out():
         c.sendall(b"POST /api/run HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json"
                   + f"\r\nX-Studio-Token: {st.token}\r\nContent-Length: 100\r\n\r\n{{".encode())
         t0 = time.monotonic()
-        reply = c.recv(4096).decode()
+        reply = b""
+        while b"took longer" not in reply:  # the status line and the body may come apart
+            chunk = c.recv(4096)
+            if not chunk:
+                break
+            reply += chunk
+        reply = reply.decode()
         assert " 408 " in reply.split("\r\n")[0] and "took longer than 1 s" in reply
         assert time.monotonic() - t0 < 10  # a hang bound on a loaded machine
         c.close()

@@ -25,6 +25,7 @@ from ._batch import METRIC_UNITS, METRICS, batch_run, objective_text, prepare
 from ._common import StudyResult, TuneResult
 from ._exec import (
     EXECUTORS,
+    Progress,
     SerialExecutor,
     StudyInterrupted,
     check_stop,
@@ -55,7 +56,7 @@ __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_res
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
            "SerialExecutor", "EXECUTORS", "StudyExistsError", "StudyLockedError",
            "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count",
-           "objective_text", "interrupts", "check_stop", "quiet_worker"]
+           "objective_text", "interrupts", "check_stop", "quiet_worker", "Progress"]
 
 
 def add_cli(subparsers) -> None:

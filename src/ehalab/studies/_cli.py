@@ -115,11 +115,11 @@ def _cmd_tune(a: argparse.Namespace) -> int:
 
     if a.write_scenario and not a.write_scenario.endswith(".toml"):
         raise ValueError(f"--write-scenario {a.write_scenario!r}: expected a .toml file")
-    _check_keys(a, a.scenario, {"--set": a.set, "--param": a.param, "--dist": a.dist})
-    if a.write_scenario:  # before the trials: a missing folder must not cost a tuning
+    if a.write_scenario:  # before any work: a missing folder must not cost a tuning
         from .._atomic import check_writable
 
         check_writable(a.write_scenario, "--write-scenario")
+    _check_keys(a, a.scenario, {"--set": a.set, "--param": a.param, "--dist": a.dist})
     res = tune(a.scenario, a.controller, a.param, objective=a.objective,
                trials=a.trials, seed=a.seed, direction=a.direction,
                storage=a.storage, study_name=a.study_name, dists=a.dist,
