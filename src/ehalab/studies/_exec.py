@@ -336,7 +336,21 @@ def pump(ex: cf.Executor, fn: Callable, tasks: Iterator, on_done: Callable[[Any,
 
 class Progress:
     """A progress bar with rate and ETA (tqdm when installed, else a plain line
-    on stderr); ``enabled=False`` shows nothing."""
+    on stderr); ``enabled=False`` shows nothing.
+
+    Parameters
+    ----------
+    total : int
+        Units of work in all.
+    initial : int
+        Units already done (a resume).
+    desc : str
+        Label in front of the bar.
+    unit : str
+        What a unit is called (``run``, ``trial``).
+    enabled : bool
+        Show the bar at all.
+    """
 
     def __init__(self, total: int, initial: int = 0, desc: str = "", unit: str = "run",
                  enabled: bool = True):
@@ -357,6 +371,13 @@ class Progress:
             self._n0 = initial
 
     def update(self, k: int) -> None:
+        """Count ``k`` more units done.
+
+        Parameters
+        ----------
+        k : int
+            Units finished since the last call.
+        """
         self.n += k
         if not self.enabled:
             return
