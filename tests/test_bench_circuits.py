@@ -23,7 +23,10 @@ def test_every_bundled_circuit_has_a_step_and_a_sine_case():
     for case in bench.CASES:
         sc = load_scenario(case)
         got.setdefault(sc.circuit.name, set()).add(sc["reference.kind"])
-    assert set(got) == set(list_circuits())
+    # valve-cylinder-fixed-pump is valve-cylinder with another supply (the energy
+    # comparison of docs/energy.md): the same valve control, which the league runs on
+    # valve-cylinder; its supply changes the energy, not the tracking
+    assert set(got) == set(list_circuits()) - {"valve-cylinder-fixed-pump"}
     assert all(kinds == {"steps", "sine"} for kinds in got.values()), got
 
 
@@ -121,9 +124,10 @@ def test_robustness_set_and_monte_carlo_per_circuit(case):
     circuit = load_scenario(case).circuit.name
     keys = set(schema(load_scenario(case).circuit))
     names = [v.name for v in bench.case_variants(case)]
-    valve = circuit == "valve-cylinder"
-    assert ("servo" in names) != valve and ("spool" in names) == valve
-    assert set(names) - {"servo", "spool"} == {"nominal", "mass", "beta", "coulomb",
+    valve, drive = circuit == "valve-cylinder", circuit == "eha-drive"
+    assert ("servo" in names) != (valve or drive) and ("spool" in names) == valve
+    assert ("drive" in names) == drive
+    assert set(names) - {"servo", "spool", "drive"} == {"nominal", "mass", "beta", "coulomb",
                                                "leakage", "position-only", "sample-time"}
     dists = bench.mc_dists(case)
     assert all(d.split("=")[0] in keys for d in dists)

@@ -41,8 +41,17 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[2] = y[c->q0 + 1];
 }
 
+static const eha_energy_desc energy[] = {
+    {"supply", EHA_EN_INPUT, 0, "p_s Q_s: hydraulic power the supply delivers (gauge)"}};
+
 const eha_comp_class eha_comp_supply = {
-    "supply", "constant-pressure supply",
-    params, NP, ports, 1, NULL, 0, quads, 2, outputs, 3,
-    1, 0, 0, NULL, eha_potential_param, NULL, rates, NULL, NULL, output, jacobian,
+    .name = "supply",
+    .doc = "constant-pressure supply",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 1,
+    .quads = quads, .n_quads = 2,
+    .outputs = outputs, .n_outputs = 3,
+    .defines = 1,
+    .potential = eha_potential_param, .rates = rates, .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_boundary_power,
 };

@@ -69,10 +69,11 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     const double *q = c->p;
     int n = c->node[0];
     double p = y[c->s0], vol = q[VOL] + e->vol[n], qnet = e->q[n] + e->qd[n];
-    double b = bulk_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]);
+    double beta = q[BETA] * e->beta_ratio; /* the oil's temperature (1: isothermal) */
+    double b = bulk_modulus(p, beta, q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]);
     double below = q[P_VAP] - (p + q[P_ATM]);
     if (!(vol > 0.0)) return EHA_ERR_STATE;
-    if (qnet > 0.0 && b < 1e-3 * q[BETA]) b = 1e-3 * q[BETA];
+    if (qnet > 0.0 && b < 1e-3 * beta) b = 1e-3 * beta;
     dy[c->s0] = b / vol * qnet + (below > 0.0 ? below / 1e-4 : 0.0);
     dy[c->q0] = exp_small(p / q[BETA]) * e->q[n];
     return EHA_OK;
@@ -87,18 +88,19 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
     const double *q = c->p;
     int n = c->node[0], r = c->s0, k;
     double p = y[r], vol = q[VOL] + e->vol[n], qnet = e->q[n] + e->qd[n];
-    double b = bulk_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]), db;
+    double beta = q[BETA] * e->beta_ratio;
+    double b = bulk_modulus(p, beta, q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]), db;
     double *row = J->jac + r * J->ld;
-    if (qnet > 0.0 && b < 1e-3 * q[BETA]) {
-        b = 1e-3 * q[BETA];
+    if (qnet > 0.0 && b < 1e-3 * beta) {
+        b = 1e-3 * beta;
         db = 0.0;
     } else if (q[AIR] > 0.0) {
         /* the entrained-air law by a forward difference of the scalar law */
         double h = 1.4901161193847656e-08 * (fabs(p) + 1e5);
-        db = (bulk_modulus(p + h, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]) - b) / h;
+        db = (bulk_modulus(p + h, beta, q[AIR], q[POLY_N], q[P_ATM], q[P_VAP], q[P_CAV_TR]) - b) / h;
     } else {
         double z = (p + q[P_ATM] - q[P_VAP]) / q[P_CAV_TR];
-        db = q[BETA] * eha_smoothstep_d(z) / q[P_CAV_TR];
+        db = beta * eha_smoothstep_d(z) / q[P_CAV_TR];
     }
     for (k = 0; k < J->nd; ++k) row[k] += b / vol * J->dq[n][k] - b * qnet / (vol * vol) * J->dvol[n][k];
     row[r] += db / vol * qnet + (q[P_VAP] - (p + q[P_ATM]) > 0.0 ? -1.0 / 1e-4 : 0.0);
@@ -126,8 +128,31 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[1] = y[c->q0];
 }
 
+static const eha_energy_desc energy[] = {
+    {"compression", EHA_EN_STORED, 0, "int p (Q_in - dV/dt) dt: work compressing the oil (V p^2 / (2 beta) at a fixed volume and constant beta)"}};
+
 const eha_comp_class eha_comp_volume = {
-    "volume", "hydraulic volume node: pressure state of a line or chamber node",
-    params, NP, ports, 1, states, 1, quads, 1, outputs, 2,
-    1, 0, 0, NULL, eha_potential_state, NULL, rates, init, check, output, jacobian,
+    .name = "volume",
+    .doc = "hydraulic volume node: pressure state of a line or chamber node",
+    .params = params, .n_params = NP,
+    .ports = ports, .n_ports = 1,
+    .states = states, .n_states = 1,
+    .quads = quads, .n_quads = 1,
+    .outputs = outputs, .n_outputs = 2,
+    .defines = 1,
+    .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
+    .output = output, .jacobian = jacobian,
+    .energy = energy, .n_energy = 1, .power = eha_node_power,
 };
+
+/* the mixture's bulk modulus without the cavitation fade (cavity_volume.c) */
+double eha_mixture_modulus(double p, double beta, double air, double n, double p_atm, double p_vap)
+{
+    double pa = p + p_atm;
+    if (air > 0.0) {
+        double pc = pa > p_vap ? pa : p_vap;
+        double r = air / (1.0 - air) * pow(p_atm / pc, 1.0 / n);
+        beta = beta * (1.0 + r) / (1.0 + r * beta / (n * pc));
+    }
+    return beta;
+}

@@ -7,7 +7,9 @@
 
 extern const eha_comp_class eha_comp_volume, eha_comp_tank, eha_comp_accumulator, eha_comp_supply,
     eha_comp_pump, eha_comp_servo, eha_comp_mass, eha_comp_cylinder, eha_comp_double_rod,
-    eha_comp_pocv, eha_comp_check_valve, eha_comp_relief, eha_comp_orifice, eha_comp_valve43;
+    eha_comp_pocv, eha_comp_check_valve, eha_comp_relief, eha_comp_orifice, eha_comp_valve43,
+    eha_comp_motor, eha_comp_shaft_pump, eha_comp_speed_source,
+    eha_comp_cavity_volume;
 
 static const eha_comp_class *const registry[] = {
     &eha_comp_volume,
@@ -24,6 +26,10 @@ static const eha_comp_class *const registry[] = {
     &eha_comp_relief,
     &eha_comp_orifice,
     &eha_comp_valve43,
+    &eha_comp_motor,
+    &eha_comp_shaft_pump,
+    &eha_comp_speed_source,
+    &eha_comp_cavity_volume,
 };
 
 #define NREG ((int)(sizeof registry / sizeof registry[0]))
@@ -58,6 +64,35 @@ void eha_potential_param(const eha_inst *c, eha_eval *e, const double *y)
 {
     (void)y;
     e->p[c->node[0]] = c->p[0];
+}
+
+const eha_energy_desc eha_throttling_energy[1] = {
+    {"throttling", EHA_EN_LOSS, 0, "Q dp across the valve"}};
+
+void eha_pass_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    (void)y;
+    pw[0] = dy[c->q0] * (e->p[c->node[0]] - e->p[c->node[1]]);
+}
+
+void eha_pass_power_rev(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    (void)y;
+    pw[0] = dy[c->q0] * (e->p[c->node[1]] - e->p[c->node[0]]);
+}
+
+void eha_node_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    int n = c->node[0];
+    (void)y; (void)dy;
+    pw[0] = e->p[n] * (e->q[n] + e->qd[n]);
+}
+
+void eha_boundary_power(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *pw)
+{
+    int n = c->node[0];
+    (void)y; (void)dy;
+    pw[0] = -e->p[n] * (e->q[n] + e->qd[n]);
 }
 
 void eha_flow_output(const eha_inst *c, const eha_eval *e, const double *y, const double *dy, double *out)

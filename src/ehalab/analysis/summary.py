@@ -14,8 +14,12 @@
   tracking error against a reference nobody follows means nothing);
 - anything else: IAE, RMSE and max ``|e|`` over the run.
 
-Every kind adds the control effort (total variation of u) and the pump's
-hydraulic energy where the run has it.
+Every kind adds the control effort (total variation of u), the pump's
+hydraulic energy where the run has it (exact: the solver's quadrature), the
+peak line pressure (the in-loop extremum over every solver step), and a run that
+cavitates its cavities (:func:`ehalab.sim.runwarnings.run_warnings` gives the same as
+warnings: which line, for how long, the largest cavity; an accumulator that ran empty or
+full).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..sim.runwarnings import cavities
 from . import metrics
 
 __all__ = ["Summary", "summarize", "steady_window_start", "step_segments", "step_results"]
@@ -240,7 +245,20 @@ def summarize(res) -> Summary:
         else:
             s.add("total_variation_u", metrics.total_variation(d["u"]), unit, "TV(u)", 1.0,
                   unit or "(normalised command)")
-    if all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump")):
+    hyd = all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump"))
+    if hyd and "energy_pump" in d and np.all(np.isfinite(d["energy_pump"])):
+        # exact: the solver's quadrature of q (p_a - p_b), not a trapezoid of the samples
+        s.add("hydraulic_energy", float(d["energy_pump"][-1] - d["energy_pump"][0]), "J",
+              "pump energy")
+    elif hyd:
         s.add("hydraulic_energy", metrics.hydraulic_energy(d["t"], d["q_pump"], d["p1"], d["p2"]),
-              "J", "pump energy")
+              "J", "pump energy (sampled)")
+    peak = getattr(res, "peak_pressure", math.nan)
+    if math.isfinite(peak):
+        s.add("peak_pressure", peak, "Pa", "peak pressure", 1e-5, "bar")
+    for col, largest, _t_max, dur in cavities(d):
+        s.add(f"cavity_max_{col}", largest, "m**3", f"cavitation ({col}): largest cavity", 1e6,
+              "cm^3")
+        s.add(f"cavity_time_{col}", dur, "s", f"cavitation ({col}) time")
     return s
+

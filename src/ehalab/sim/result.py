@@ -16,6 +16,9 @@ from ..model.scenario import Scenario
 __all__ = ["Result", "SimulationError", "SimulationInterrupted", "CSV_COLUMNS",
            "check_output_path", "interrupted", "state_text"]
 
+#: the key of a run file's CSVW sidecar that holds its energy ledger
+LEDGER_KEY = "ehalab:energy"
+
 #: the columns every result starts with (SI units, pressures gauge)
 CSV_COLUMNS = ["t", "x_ref", "x", "v", "p1", "p2", "omega", "u", "f_ext"]
 
@@ -96,12 +99,55 @@ class Result:
         Controller label.
     stats : dict
         Solver statistics (steps, rejected, rhs_evals, jac_evals, stiff_hits).
+    peak_pressure : float
+        The largest line pressure p1, p2 (gauge) [Pa] over the run: the in-loop
+        extremum over every accepted solver step, not only the samples (NaN for
+        a plant FMU).
+    ledger : dict or None
+        The energy ledger's raw values (``simulate(..., energy=True)``): entry
+        (component, mechanism, kind, state function, doc) -> J; :meth:`energy`
+        makes the table.
     """
 
     data: dict[str, np.ndarray]
     scenario: Scenario
     controller: str
     stats: dict[str, int] = field(default_factory=dict)
+    peak_pressure: float = math.nan
+    ledger: dict | None = None
+
+    def energy(self):
+        """The energy ledger of this run (:class:`ehalab.analysis.energy.EnergyLedger`):
+        per component and mechanism [J], with energy in = delivered + change in stored
+        + losses and the residual. Every entry is integrated exactly by the solver (a
+        quadrature) or is a state function (kinetic, spring); the run must have been
+        made with ``simulate(..., energy=True)`` (``ehalab run --energy``).
+
+        Returns
+        -------
+        EnergyLedger
+            The table, the balance, ``to_dict()`` (energy.json), ``save()``, ``sankey()``.
+
+        Raises
+        ------
+        ValueError
+            If the run has no ledger.
+        """
+        from ..analysis.energy import EnergyLedger
+
+        if self.ledger is None:
+            raise ValueError(f"{self.scenario.name} / {self.controller}: this run has no energy "
+                             "ledger: run it with simulate(..., energy=True) or "
+                             "`ehalab run ... --energy` (`ehalab energy SCENARIO`)")
+        return EnergyLedger.from_entries(self.ledger, f"{self.scenario.name} / {self.controller}")
+
+    def ledger_metadata(self) -> dict:
+        """The ledger as run-file sidecar metadata (``{"ehalab:energy": [entries]}``), or
+        {} without one (docs/energy.md)."""
+        if self.ledger is None:
+            return {}
+        return {LEDGER_KEY: [{"component": c, "mechanism": m, "kind": k, "state": s, "doc": d,
+                              "J": v} for (c, m, k, s, d), v in self.ledger.items()]}
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.data[key]
@@ -143,7 +189,7 @@ class Result:
         if not np.isfinite(table).all():
             text = _blank_nan(text)
         return write_csv_text(path, text, cols, f"{self.scenario.name} / {self.controller}",
-                              self.scenario.circuit)
+                              self.scenario.circuit, self.ledger_metadata())
 
     def to_parquet(self, path: str | Path) -> Path:
         """Write a Parquet file, each column's unit in the schema metadata (docs/results.md).
@@ -200,9 +246,16 @@ class Result:
         # the hydraulic energy needs pressures and pump flow (a third-party plant FMU
         # may not provide them: those columns are NaN, and the energy is left out)
         hyd = all(k in d and np.all(np.isfinite(d[k])) for k in ("p1", "p2", "q_pump"))
-        return metrics.summary(d["t"], d["x_ref"], d["x"], d["u"], t_start=t_start,
-                               p1=d["p1"] if hyd else None, p2=d["p2"] if hyd else None,
-                               q_pump=d["q_pump"] if hyd else None)
+        out = metrics.summary(d["t"], d["x_ref"], d["x"], d["u"], t_start=t_start,
+                              p1=d["p1"] if hyd else None, p2=d["p2"] if hyd else None,
+                              q_pump=d["q_pump"] if hyd else None)
+        if hyd and "energy_pump" in d and np.all(np.isfinite(d["energy_pump"])):
+            # exact: the solver's quadrature of q (p_a - p_b) over the window, not the
+            # trapezoid of the samples (which aliases on fast reversals)
+            t = np.asarray(d["t"])
+            win = d["energy_pump"][t >= (t[0] if t_start is None else t_start)]
+            out["hydraulic_energy"] = float(win[-1] - win[0])
+        return out
 
     def summary(self):
         """The summary that fits the scenario, with units (:mod:`ehalab.analysis.summary`):

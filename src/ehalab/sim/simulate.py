@@ -21,14 +21,20 @@ from ..model.scenario import (
     load_scenario,
     start_warnings,
 )
-from .loop import Loop, columns_of, controller_for
+from .loop import Loop, controller_for
 from .plant import Plant
 from .result import CSV_COLUMNS, Result, interrupted
+from .runwarnings import run_warnings
 
 __all__ = ["simulate", "MAX_SAMPLES"]
 
 #: most control samples in one run (each row holds every output column in float64)
 MAX_SAMPLES = 2_000_000
+
+
+def _warn_run(res: Result) -> None:
+    for msg in run_warnings(res):  # cavitation, an accumulator empty or full
+        warnings.warn(msg, RuntimeWarning, stacklevel=3)
 
 
 def _warn_stiff(sc: Scenario, stats: dict[str, int]) -> None:
@@ -41,7 +47,7 @@ def _warn_stiff(sc: Scenario, stats: dict[str, int]) -> None:
 
 def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
              overrides: dict[str, Any] | list[str] | None = None, plant: str | None = None,
-             mapping: dict[str, str] | None = None) -> Result:
+             mapping: dict[str, str] | None = None, energy: bool = False) -> Result:
     """Run a scenario in closed loop.
 
     Parameters
@@ -60,6 +66,10 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
         (see ``docs/fmi.md``).
     mapping : dict, optional
         FMU variable names for ehalab's signals, with ``plant``.
+    energy : bool, optional
+        Keep the energy ledger (:meth:`Result.energy`): every component's powers
+        integrated by the solver beside the plant (the trajectory is bitwise the
+        same; the run costs a little more).
 
     Returns
     -------
@@ -88,7 +98,7 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
         from .fmu_plant import simulate_fmu_plant
 
         return simulate_fmu_plant(sc, controller, plant, mapping)
-    pl = Plant(sc)
+    pl = Plant(sc, energy)
     for msg in start_warnings(sc):
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
     out = np.zeros((n, len(pl.columns)))
@@ -97,13 +107,15 @@ def simulate(scenario: str | Path | Scenario | dict, controller: Any = None,
 
         ctrl = Builtin(controller, sc)  # validates the gains (key, value, limit)
         rc, done = _run_chunked(pl, ctrl, n, out)
-        res = Result(columns_of(out, done, pl.columns), sc, controller, pl.stats())
+        res = pl.result(out, done, controller)
         if rc:
             pl.raise_failure(rc, res)
+        _warn_run(res)
         _warn_stiff(sc, res.stats)
         return res
     ctrl, label = controller_for(controller, sc)
     res = Loop(pl, ctrl, label).run(n, out, sc)
+    _warn_run(res)
     _warn_stiff(sc, res.stats)
     return res
 
@@ -162,8 +174,7 @@ def _run_chunked(pl: Plant, ctrl, n: int, out: np.ndarray) -> tuple[int, int]:
         except BaseException as exc:
             st["stop"] = True
             if isinstance(exc, KeyboardInterrupt):
-                interrupted(Result(columns_of(out, st["j"], pl.columns), pl.scenario, ctrl.name,
-                                   pl.stats()))
+                interrupted(pl.result(out, st["j"], ctrl.name))
             raise
     if st["exc"] is not None:  # pragma: no cover
         raise st["exc"]
