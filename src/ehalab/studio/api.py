@@ -116,15 +116,11 @@ class Limits:
     max_concurrent : int
         Runs (or studies) in progress at once.
     max_steps : int
-        Integration steps of one run: ``sim.max_steps`` (per control sample) and,
-        for ``rk4``, ``sim.duration / sim.step`` (the whole run) at most this.
+        Integration steps: ``sim.max_steps`` and, for rk4, ``duration / step``.
     max_seconds : float
-        Wall-clock seconds of one request's work (runs, a robustness study, an
-        export); a request past it, or whose client went away, is stopped.
-    header_timeout : float
-        Seconds a client may take to send a request's headers.
-    body_timeout : float
-        Seconds a client may take to send a request's body.
+        Wall-clock seconds of one request's work, after which it is stopped.
+    header_timeout, body_timeout : float
+        Seconds a client may take to send a request's headers, its body.
     max_connections : int
         Open connections at once (uvicorn answers 503 beyond).
     """
