@@ -134,9 +134,11 @@ def _mount_tmpfs(where: Path, size: str, ro: bool = False) -> bool:
 
 
 @pytest.fixture
+# 192 kB: the plant FMU without sources is 135 kB since the drive and energy merges (it no
+# longer fits 128 kB); with sources it is 262 kB and a 20 s result ~0.7 MB, so both still fill it
 def small_disk(tmp_path):
     d = tmp_path / "disk"
-    if not _mount_tmpfs(d, "128k"):
+    if not _mount_tmpfs(d, "192k"):
         pytest.skip("cannot mount a tmpfs here (needs root with CAP_SYS_ADMIN)")
     yield d
     subprocess.run(["umount", str(d)], check=False)
