@@ -134,9 +134,11 @@ def _mount_tmpfs(where: Path, size: str, ro: bool = False) -> bool:
 
 
 @pytest.fixture
+# 192 kB: the plant FMU without sources is 135 kB since the drive and energy merges (it no
+# longer fits 128 kB); with sources it is 262 kB and a 20 s result ~0.7 MB, so both still fill it
 def small_disk(tmp_path):
     d = tmp_path / "disk"
-    if not _mount_tmpfs(d, "128k"):
+    if not _mount_tmpfs(d, "192k"):
         pytest.skip("cannot mount a tmpfs here (needs root with CAP_SYS_ADMIN)")
     yield d
     subprocess.run(["umount", str(d)], check=False)
@@ -359,13 +361,16 @@ def test_rerun_over_a_good_file_that_fails_keeps_it(tmp_path, capsys, res):
     assert path.read_bytes() == good
 
 
-def test_symlinked_output_replaces_the_target_keeps_the_link(tmp_path, res, other):
+def test_symlinked_output_replaces_the_link_not_its_target(tmp_path, res, other):
+    # issue 23 item 14: a link at -o is never written through (the file it names stays)
     real = tmp_path / "real.csv"
     res.save(real)
+    good = real.read_bytes()
     link = tmp_path / "link.csv"
     link.symlink_to(real)
     other.save(link)
-    assert link.is_symlink() and real.read_bytes() == other.save(tmp_path / "new.csv").read_bytes()
+    assert not link.is_symlink() and real.read_bytes() == good
+    assert link.read_bytes() == other.save(tmp_path / "new.csv").read_bytes()
 
 
 # ---------------------------------------------------------------------------
@@ -382,12 +387,12 @@ def no_run(monkeypatch):
     monkeypatch.setattr("ehalab.model.scenario.load_scenario", boom)
 
 
-def test_dangling_symlink_found_first(tmp_path, capsys, no_run):
-    link = tmp_path / "out.csv"
-    link.symlink_to(tmp_path / "missing" / f"{uuid.uuid4().hex}.csv")
-    rc = main(["run", SC, "-o", str(link)])
+def test_missing_directory_behind_a_link_found_first(tmp_path, capsys, no_run):
+    d = tmp_path / "d"
+    d.symlink_to(tmp_path / "missing" / uuid.uuid4().hex)
+    rc = main(["run", SC, "-o", str(d / "out.csv")])
     err = capsys.readouterr().err
-    assert rc == 2 and "a link to" in err and "does not exist" in err
+    assert rc == 2 and "does not exist" in err
 
 
 def test_read_only_directory_found_first(tmp_path, capsys, no_run):

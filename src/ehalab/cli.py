@@ -9,6 +9,8 @@ import contextlib
 import os
 import sys
 
+from ._text import printable
+
 __all__ = ["main"]
 
 
@@ -29,6 +31,10 @@ def _cmd_run(a: argparse.Namespace) -> int:
         check_output_path(a.output)
     if a.plot == "":
         _no_window(a, "--plot")
+    elif a.plot:  # nor an unwritable --plot FIG
+        from .sim.runplot import check_figure_path
+
+        check_figure_path(a.plot)
     from .sim.controllers import check_controller_keys
 
     sc = load_scenario(a.scenario, a.set)
@@ -66,7 +72,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     else:
         print(f"({len(res.t)} samples computed and not kept: -o run.csv, .parquet or .mat writes "
               "them, --plot draws them)")
-    print(res.summary())
+    print(printable(res.summary()))  # the scenario's name comes from its file
     if a.energy:
         print(res.energy())
     if a.plot is not None:
@@ -97,7 +103,10 @@ def _cmd_plot(a: argparse.Namespace) -> int:
     else:
         _no_window(a, "-o")
     data, units, title = read_run(a.run)
-    _plot_out(data, _signals(a.signals), a.output, title or a.run, units)
+    try:
+        _plot_out(data, _signals(a.signals), a.output, title or a.run, units)
+    except ValueError as exc:  # name the run file the signals were looked for in
+        raise ValueError(f"run file {a.run!r}: {exc}") from None
     return 0
 
 
@@ -250,7 +259,7 @@ def _signals_and_warnings():
     import warnings
 
     def show(message, category, filename, lineno, file=None, line=None):
-        print(f"ehalab: warning: {message}", file=sys.stderr)
+        print(printable(f"ehalab: warning: {message}"), file=sys.stderr)
 
     main_thread = threading.current_thread() is threading.main_thread()
     old_term = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
@@ -303,19 +312,19 @@ def main(argv: list[str] | None = None) -> int:
         msg = str(exc)
         if isinstance(exc, ModuleNotFoundError) and hint(exc.name or ""):
             msg = hint(exc.name or "")
-        print(f"ehalab: error: {msg}", file=sys.stderr)
+        print(printable(f"ehalab: error: {msg}"), file=sys.stderr)
         return 2
     except OSError as exc:  # full disk, permissions: the earlier output is intact
         if isinstance(exc, BrokenPipeError):
             return _broken_pipe()
         if debug:
             raise
-        print(f"ehalab: error: {exc.strerror or exc}"
-              f"{f': {exc.filename}' if exc.filename else ''} (nothing was overwritten)",
-              file=sys.stderr)
+        print(printable(f"ehalab: error: {exc.strerror or exc}"
+                        f"{f': {exc.filename}' if exc.filename else ''} (nothing was "
+                        "overwritten)"), file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
-        print(f"ehalab: {exc or 'interrupted'}", file=sys.stderr)
+        print(printable(f"ehalab: {exc or 'interrupted'}"), file=sys.stderr)
         return 130
     except _Terminated:
         print("ehalab: terminated (SIGTERM); no output was left half-written", file=sys.stderr)
@@ -323,8 +332,8 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # anything else: one clear line, the traceback on request
         if debug:
             raise
-        print(f"ehalab: error: {type(exc).__name__}: {exc} (--debug shows the traceback)",
-              file=sys.stderr)
+        print(printable(f"ehalab: error: {type(exc).__name__}: {exc} (--debug shows the "
+                        "traceback)"), file=sys.stderr)
         return 2
 
 

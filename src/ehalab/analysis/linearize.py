@@ -545,6 +545,10 @@ def bode_figure(sys: Any, outputs: tuple[str, ...] = ("x", "p1")):
 
 
 def _cmd_linearize(a) -> int:
+    if a.bode:  # before the work: an unwritable --bode must not cost a linearisation
+        from ..sim.runplot import check_figure_path
+
+        check_figure_path(a.bode)
     from ..sim.controllers import check_controller_keys
 
     check_controller_keys(a.set, a.controller, load_scenario(a.scenario))

@@ -23,7 +23,17 @@ from __future__ import annotations
 
 from ._batch import METRIC_UNITS, METRICS, batch_run, objective_text, prepare
 from ._common import StudyResult, TuneResult
-from ._exec import EXECUTORS, SerialExecutor, StudyInterrupted, cpu_count, open_executor
+from ._exec import (
+    EXECUTORS,
+    Progress,
+    SerialExecutor,
+    StudyInterrupted,
+    check_stop,
+    cpu_count,
+    interrupts,
+    open_executor,
+    quiet_worker,
+)
 from ._lock import StudyLockedError
 from ._spec import (
     MAX_RUNS,
@@ -46,7 +56,7 @@ __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_res
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
            "SerialExecutor", "EXECUTORS", "StudyExistsError", "StudyLockedError",
            "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count",
-           "objective_text"]
+           "objective_text", "interrupts", "check_stop", "quiet_worker", "Progress"]
 
 
 def add_cli(subparsers) -> None:

@@ -23,8 +23,10 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
+from .. import _cancel
+
 __all__ = ["SerialExecutor", "open_executor", "pump", "Progress", "EXECUTORS", "interrupts",
-           "StudyInterrupted", "cpu_count"]
+           "StudyInterrupted", "cpu_count", "check_stop", "quiet_worker"]
 
 EXECUTORS = ("processes", "dask", "serial")
 
@@ -78,6 +80,13 @@ def _check_flag() -> None:
         raise StudyInterrupted(_FLAG[0])
 
 
+def check_stop() -> None:
+    """Raise :class:`StudyInterrupted` if SIGINT / SIGTERM arrived inside
+    :func:`interrupts` (for loops that wait on studies from another thread, as
+    ``ehalab bench`` does)."""
+    _check_flag()
+
+
 def _signal_behind_lost_workers(grace: float = 0.5) -> None:
     """A lost executor right after a SIGTERM to the whole process group (a
     terminal or a job manager stopping the study and its workers together) is
@@ -108,6 +117,18 @@ def _quiet_worker(parent: int) -> None:
             return
         if os.getppid() != parent:  # the study died before prctl took effect
             os._exit(1)
+
+
+def quiet_worker(parent: int) -> None:
+    """Initialiser of worker processes of any pool: they ignore Ctrl-C (the parent
+    handles it) and, on Linux, die with the parent process ``parent``.
+
+    Parameters
+    ----------
+    parent : int
+        The parent's pid (``os.getpid()`` where the pool is made).
+    """
+    _quiet_worker(parent)
 
 
 class SerialExecutor(cf.Executor):
@@ -279,6 +300,7 @@ def pump(ex: cf.Executor, fn: Callable, tasks: Iterator, on_done: Callable[[Any,
     try:
         while True:
             _check_flag()
+            _cancel.check()  # a studio request's deadline or its client gone
             while not exhausted and len(inflight) < max_inflight:
                 try:
                     task = next(it)
@@ -314,7 +336,21 @@ def pump(ex: cf.Executor, fn: Callable, tasks: Iterator, on_done: Callable[[Any,
 
 class Progress:
     """A progress bar with rate and ETA (tqdm when installed, else a plain line
-    on stderr); ``enabled=False`` shows nothing."""
+    on stderr); ``enabled=False`` shows nothing.
+
+    Parameters
+    ----------
+    total : int
+        Units of work in all.
+    initial : int
+        Units already done (a resume).
+    desc : str
+        Label in front of the bar.
+    unit : str
+        What a unit is called (``run``, ``trial``).
+    enabled : bool
+        Show the bar at all.
+    """
 
     def __init__(self, total: int, initial: int = 0, desc: str = "", unit: str = "run",
                  enabled: bool = True):
@@ -335,6 +371,13 @@ class Progress:
             self._n0 = initial
 
     def update(self, k: int) -> None:
+        """Count ``k`` more units done.
+
+        Parameters
+        ----------
+        k : int
+            Units finished since the last call.
+        """
         self.n += k
         if not self.enabled:
             return
