@@ -23,7 +23,14 @@ from __future__ import annotations
 
 from ._batch import METRIC_UNITS, METRICS, batch_run, objective_text, prepare
 from ._common import StudyResult, TuneResult
-from ._exec import EXECUTORS, SerialExecutor, StudyInterrupted, cpu_count, open_executor
+from ._exec import (
+    EXECUTORS,
+    Progress,
+    SerialExecutor,
+    StudyInterrupted,
+    cpu_count,
+    open_executor,
+)
 from ._lock import StudyLockedError
 from ._spec import (
     MAX_RUNS,
@@ -44,7 +51,7 @@ from ._tune import tune
 __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_results",
            "METRICS", "METRIC_UNITS", "Axis", "Dist", "TuneParam", "parse_vary", "parse_dist",
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
-           "SerialExecutor", "EXECUTORS", "StudyExistsError", "StudyLockedError",
+           "SerialExecutor", "Progress", "EXECUTORS", "StudyExistsError", "StudyLockedError",
            "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count",
            "objective_text"]
 
