@@ -54,7 +54,7 @@ from ._tune import tune
 __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_results",
            "METRICS", "METRIC_UNITS", "Axis", "Dist", "TuneParam", "parse_vary", "parse_dist",
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
-           "SerialExecutor", "EXECUTORS", "StudyExistsError", "StudyLockedError",
+           "SerialExecutor", "Progress", "EXECUTORS", "StudyExistsError", "StudyLockedError",
            "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count",
            "objective_text", "interrupts", "check_stop", "quiet_worker", "Progress"]
 
