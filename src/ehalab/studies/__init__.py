@@ -56,7 +56,7 @@ __all__ = ["sweep", "montecarlo", "tune", "StudyResult", "TuneResult", "read_res
            "parse_param", "run_seed", "draw", "prepare", "batch_run", "open_executor",
            "SerialExecutor", "Progress", "EXECUTORS", "StudyExistsError", "StudyLockedError",
            "CorruptPartError", "StudyInterrupted", "MAX_RUNS", "Spaced", "add_cli", "cpu_count",
-           "objective_text", "interrupts", "check_stop", "quiet_worker", "Progress"]
+           "objective_text", "interrupts", "check_stop", "quiet_worker"]
 
 
 def add_cli(subparsers) -> None:
