@@ -257,3 +257,78 @@ def test_docs_tables_are_the_data():
     doc = (Path(__file__).resolve().parents[1] / "docs" / "controllers.md").read_text()
     assert tuning.training_markdown() in doc
     assert tuning.tuned_markdown() in doc
+
+
+def _pid_case():
+    e = tuning._entry("pid")
+    return tuning.training_scenario(tuning._training("step-load-step-90kg"), e)
+
+
+PID_SPACE = ["controller.pid.kp=50:5000:log", "controller.pid.ki=1:1e5:log"]
+
+
+def test_tune_evaluates_the_start_point_first():
+    start = {"controller.pid.kp": 700.0, "controller.pid.ki": 3000.0}
+    r = studies.tune(_pid_case(), "pid", PID_SPACE, objective="rmse", trials=2, start=[start],
+                     executor="serial", progress=False, sampler="tpe-explore")
+    t0 = r.study.trials[0]
+    assert t0.params == start
+    first = r.df[r.df["trial"] == 0].iloc[0]
+    assert (first["controller.pid.kp"], first["controller.pid.ki"]) == (700.0, 3000.0)
+    assert r.spec["start"] == [start] and r.spec["sampler"] == "tpe-explore"
+    assert r.study.trials[1].params != start        # then the sampler's own
+
+
+@pytest.mark.parametrize("start, msg", [
+    ({"controller.pid.kp": 10.0, "controller.pid.ki": 3000.0},
+     "controller.pid.kp = 10.0 is outside its range 50..5000"),
+    ({"controller.pid.kp": 700.0}, "give a value for every tuned key"),
+    ({"controller.pid.kp": 700.0, "controller.pid.ki": math.nan}, "controller.pid.ki = nan"),
+])
+def test_tune_rejects_a_bad_start_point(start, msg):
+    from ehalab.model.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match=msg.replace(".", r"\.")):
+        studies.tune(_pid_case(), "pid", PID_SPACE, trials=1, start=[start],
+                     executor="serial", progress=False)
+
+
+def test_tune_rejects_an_unknown_sampler():
+    from ehalab.model.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match="sampler 'cma': must be one of tpe, tpe-explore"):
+        studies.tune(_pid_case(), "pid", PID_SPACE, trials=1, sampler="cma",
+                     executor="serial", progress=False)
+
+
+def test_restarts_explore_then_refine_from_their_best(monkeypatch):
+    calls = []
+
+    def best(v):
+        return {"controller.pid.kp": v, "controller.pid.ki": 1.0, "controller.pid.kd": 0.0,
+                "controller.pid.prefilter_tau": 0.1}
+
+    class R:
+        def __init__(self, v):
+            self.best_value, self.best_params = v, best(v)
+
+    def fake(*a, trials, seed, start, **kw):
+        calls.append((trials, seed, start))
+        return R({0: 9.0, 1: 7.0, 2: 8.0, 3: 7.5}[seed])
+
+    monkeypatch.setattr(studies, "tune", fake)
+    rec = tuning.tune_entry("pid", trials=12, progress=False,
+                            procedure={"restarts": 3, "restart_trials": 2, "start": "untuned"})
+    untuned = tuning.start_point(tuning._entry("pid"))
+    # three exploring searches of 2 trials, then one of the other 6 from the untuned gains
+    # and the three best points
+    assert [(c[0], c[1]) for c in calls] == [(2, 0), (2, 1), (2, 2), (6, 3)]
+    assert [c[2] for c in calls[:3]] == [[], [], []]
+    assert calls[3][2] == [untuned, best(9.0), best(7.0), best(8.0)]
+    assert rec["objective"] == 7.0 and rec["gains"]["kp"] == 7.0   # the best of all
+    assert [r["objective"] for r in rec["runs"]] == [9.0, 7.0, 8.0, 7.5]
+    assert rec["start_point"] == {"kp": 50.0, "ki": pytest.approx(9.948376736367678),
+                                  "kd": pytest.approx(6.283185307179585), "prefilter_tau": 0.0}
+    with pytest.raises(ValueError, match="must leave trials for the final search"):
+        tuning.tune_entry("pid", trials=6, progress=False,
+                          procedure={"restarts": 3, "restart_trials": 2})

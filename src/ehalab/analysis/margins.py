@@ -35,8 +35,17 @@ __all__ = ["Loop", "loop", "controller_ss", "table", "bode_figure", "OPERATING_S
 OPERATING_SCENARIO = "case3-sine"
 #: measured signals a controller reads, in the order of the controller model's inputs
 SIGNALS = ("x", "v", "a", "p1", "p2")
-_ST_OFFSET = 16 + 8 * 48   # eha_ctrl: type, initialised (int), dt, p[48], then st[96]
-_N_ST = 96
+_ST_OFFSET = 16 + 8 * 48   # eha_ctrl: type, initialised (int), dt, p[48], then st[...]
+
+
+def _n_states() -> int:
+    """Length of ``eha_ctrl.st`` (``EHA_CTRL_MAXSTATE``: 96 + the MPC's QP data, 2 096),
+    from the C core's offset of the ``out`` member that follows it. Every slot is
+    linearised: the MPC keeps its warm-start plan and its velocity observer after the
+    QP data (``ST_U``, ``ST_ESO`` in core/src/eha_ctrl_mpc.c), far beyond index 96."""
+    from ..model import core as _core
+
+    return (int(_core.lib.eha_ctrl_out_offset()) - _ST_OFFSET) // 8
 
 
 @dataclass
@@ -90,9 +99,23 @@ def _plant(scenario, dt: float):
     return control.c2d(sys_c, dt, method="zoh"), p
 
 
+#: settings a controller is linearised with, over the scenario's (``params`` still win):
+#: the MPC's QP solved to convergence. FISTA's stop at ``tol`` (1e-3 rad/s) makes the
+#: command a non-differentiable function of the measurements at the scale of the central
+#: differences (the iteration count changes with them), so the Jacobian of the running
+#: controller is not its small-signal model; the converged QP is the law it approximates,
+#: to within ``tol`` (docs/bench.md, "The margins")
+EXACT_LAW: dict[str, dict[str, float]] = {"mpc": {"tol": 0.0, "max_iter": 10000.0}}
+
+
 def controller_ss(name: str, scenario, op, dt: float, params: dict | None = None,
                   settle: int = 400):
     """Numerical linear model of a built-in controller at an operating point.
+
+    Every slot of the controller's state (``eha_ctrl.st``, :func:`_n_states`) is a
+    candidate; a joint random perturbation finds the slots that a step only carries
+    (constants: gains, the QP data, unused memory), and the Jacobian is taken by central
+    differences over the others.
 
     Parameters
     ----------
@@ -105,7 +128,7 @@ def controller_ss(name: str, scenario, op, dt: float, params: dict | None = None
     dt : float
         Sample time [s].
     params : dict, optional
-        Gain overrides (SI, by key).
+        Gain overrides (SI, by key), over :data:`EXACT_LAW`.
     settle : int
         Samples at the operating point before the Jacobian is taken.
 
@@ -119,68 +142,93 @@ def controller_ss(name: str, scenario, op, dt: float, params: dict | None = None
 
     from ..sim.controllers import Builtin
 
-    ctrl = Builtin(name, scenario, params, dt)
+    ctrl = Builtin(name, scenario, {**EXACT_LAW.get(name, {}), **(params or {})}, dt)
     ctrl.reset()
-    buf = ctrl.buffer
-    st = (C.c_double * _N_ST).from_buffer(buf, _ST_OFFSET)
     y = np.asarray(op.y, dtype=float)
-    x0, v0, p1, p2 = float(y[0]), float(y[1]), float(y[2]), float(y[3])
-    meas = np.array([x0, v0, 0.0, p1, p2])
-
-    def step(ym):
-        m = ctrl._m
-        m.t, m.x, m.v, m.a, m.p1, m.p2, m.omega = 0.0, ym[0], ym[1], ym[2], ym[3], ym[4], 0.0
-        m.r[0], m.r[1], m.r[2], m.r[3] = x0, 0.0, 0.0, 0.0
-        m.cmd = 0.0
-        return ctrl.step_raw(m)
-
+    meas = np.array([float(y[0]), float(y[1]), 0.0, float(y[2]), float(y[3])])
+    ev = _Evaluator(ctrl, meas)
     for _ in range(settle):
-        step(meas)
-    base = bytes(buf)
-
-    def restore():
-        C.memmove(buf, base, len(base))
-
-    def evaluate(st_delta=None, y_delta=None):
-        restore()
-        if st_delta is not None:
-            j, h = st_delta
-            st[j] += h
-        ym = meas.copy()
-        if y_delta is not None:
-            ym[y_delta[0]] += y_delta[1]
-        u = step(ym)
-        return np.array(st[:]), u
-
-    s0 = np.array(st[:])
-    A = np.zeros((_N_ST, _N_ST))
-    Cm = np.zeros((1, _N_ST))
-    for j in range(_N_ST):
-        h = 1e-6 * (abs(s0[j]) + 1e-2)
-        sp, up = evaluate((j, h))
-        sm, um = evaluate((j, -h))
-        A[:, j] = (sp - sm) / (2 * h)
-        Cm[0, j] = (up - um) / (2 * h)
-    B = np.zeros((_N_ST, len(SIGNALS)))
-    D = np.zeros((1, len(SIGNALS)))
-    for i in range(len(SIGNALS)):
-        h = 1e-6 * (abs(meas[i]) + (1e-2 if i < 3 else 1e3))
-        sp, up = evaluate(y_delta=(i, h))
-        sm, um = evaluate(y_delta=(i, -h))
-        B[:, i] = (sp - sm) / (2 * h)
-        D[0, i] = (up - um) / (2 * h)
-    restore()
-    # the states that matter: not constants (a row of the identity with no input: flags,
-    # unused prefilter or observer memory) and seen in u or in another state
-    eye = np.eye(_N_ST)
-    const = [np.allclose(A[j], eye[j], rtol=0, atol=1e-9) and np.allclose(B[j], 0, atol=1e-12)
-             for j in range(_N_ST)]
-    keep = [j for j in range(_N_ST) if not const[j]
-            and (abs(Cm[0, j]) > 0 or np.any(np.abs(np.delete(A[:, j], j)) > 1e-12))]
+        ev.step(meas)
+    ev.freeze()
+    A, Cm, B, D = ev.jacobian()
+    const = (np.abs(A - np.eye(A.shape[0])).max(axis=1, initial=0.0) <= 1e-9) & \
+        (np.abs(B).max(axis=1, initial=0.0) <= 1e-12)
+    off = np.abs(A - np.diag(np.diag(A))).max(axis=0, initial=0.0)
+    keep = [j for j in range(A.shape[0]) if not const[j] and (abs(Cm[0, j]) > 0 or off[j] > 1e-12)]
     if not keep:
         return control.ss([], [], [], D, dt)
-    Ak = A[np.ix_(keep, keep)]
-    return control.ss(Ak, B[keep], Cm[:, keep], D, dt)
+    return control.ss(A[np.ix_(keep, keep)], B[keep], Cm[:, keep], D, dt)
+
+
+class _Evaluator:
+    """One controller step from a frozen state, with state and measurement deviations."""
+
+    def __init__(self, ctrl, meas: np.ndarray):
+        self.ctrl, self.meas = ctrl, meas
+        self.buf = ctrl.buffer
+        self.st = np.frombuffer(self.buf, dtype=np.float64, count=_n_states(),
+                                offset=_ST_OFFSET)
+
+    def step(self, ym) -> float:
+        m = self.ctrl._m
+        m.t, m.x, m.v, m.a, m.p1, m.p2, m.omega = 0.0, ym[0], ym[1], ym[2], ym[3], ym[4], 0.0
+        m.r[0], m.r[1], m.r[2], m.r[3] = self.meas[0], 0.0, 0.0, 0.0
+        m.cmd = 0.0
+        return self.ctrl.step_raw(m)
+
+    def freeze(self) -> None:
+        self.base = bytes(self.buf)
+        self.s0 = self.st.copy()
+
+    def restore(self) -> None:
+        C.memmove(self.buf, self.base, len(self.base))
+
+    def __call__(self, ds=None, dy=None) -> tuple[np.ndarray, float]:
+        """The next state and the command after adding ``ds`` to the state, ``dy`` to the
+        measurements (None: none)."""
+        self.restore()
+        if ds is not None:
+            self.st += ds
+        u = self.step(self.meas if dy is None else self.meas + dy)
+        return self.st.copy(), u
+
+    def moving(self) -> np.ndarray:
+        """Indices of the slots a step does more with than carry: a joint random
+        perturbation of every slot and measurement (both signs) that a slot's next value
+        is not, bit for bit, its own perturbed value."""
+        rng = np.random.default_rng(0)
+        hs = 1e-6 * (np.abs(self.s0) + 1e-2) * rng.uniform(0.5, 1.5, self.s0.size)
+        hy = 1e-6 * (np.abs(self.meas) + np.array([1e-2] * 3 + [1e3] * 2))
+        fixed = np.ones(self.s0.size, dtype=bool)
+        for sg in (1.0, -1.0):
+            sp, _ = self(sg * hs, sg * hy * rng.uniform(0.5, 1.5, hy.size))
+            fixed &= sp == self.s0 + sg * hs
+        return np.flatnonzero(~fixed)
+
+    def jacobian(self) -> tuple[np.ndarray, ...]:
+        """A, C over the moving slots (the others as constants), B, D over the signals."""
+        idx = self.moving()
+        n = idx.size
+        A, Cm = np.zeros((n, n)), np.zeros((1, n))
+        for k, j in enumerate(idx):
+            h = 1e-6 * (abs(self.s0[j]) + 1e-2)
+            d = np.zeros(self.s0.size)
+            d[j] = h
+            sp, up = self(d)
+            sm, um = self(-d)
+            A[:, k] = (sp[idx] - sm[idx]) / (2 * h)
+            Cm[0, k] = (up - um) / (2 * h)
+        B, D = np.zeros((n, len(SIGNALS))), np.zeros((1, len(SIGNALS)))
+        for i in range(len(SIGNALS)):
+            h = 1e-6 * (abs(self.meas[i]) + (1e-2 if i < 3 else 1e3))
+            d = np.zeros(len(SIGNALS))
+            d[i] = h
+            sp, up = self(dy=d)
+            sm, um = self(dy=-d)
+            B[:, i] = (sp[idx] - sm[idx]) / (2 * h)
+            D[0, i] = (up - um) / (2 * h)
+        self.restore()
+        return A, Cm, B, D
 
 
 def loop(name: str, scenario=OPERATING_SCENARIO, params: dict | None = None,

@@ -278,6 +278,7 @@ _PREFILTER = "prefilter_tau=0:1"
 #: reference shaping (``prefilter_tau``, applied on step cases only) included
 TUNING = {
     "trials": 150, "seed": 0, "sampler": "optuna TPESampler",
+    "optuna_sampler": "tpe", "restarts": 1, "restart_trials": 0, "start": "none",
     "objective": "ehalab.bench.score.objective",
     "training": [c["name"] for c in TRAINING],
     "step_keys": ["prefilter_tau"],

@@ -31,7 +31,7 @@ from typing import Any
 from . import score
 from .entries import CONTROLLERS, TRAINING, TUNED, TUNED_FILE, TUNING, Entry
 
-__all__ = ["TRAINING", "TUNING", "training_scenario", "training_window", "is_step",
+__all__ = ["TRAINING", "TUNING", "start_point", "training_scenario", "training_window", "is_step",
            "criteria", "training_objective", "sensing", "tune_entry", "tune_gains",
            "write_tuned", "provenance", "training_markdown", "tuned_markdown"]
 
@@ -200,54 +200,125 @@ def training_objective(steps: Sequence[bool]) -> Callable[[list], float]:
     return bench_score_objective
 
 
+def start_point(entry: Entry, sc=None) -> dict[str, float]:
+    """An entry's untuned gains as a start point of its search: each searched key's
+    value before tuning (the built-in's scenario default under the entry's fixed
+    settings; ``prefilter_tau`` 0), clipped into its search range.
+
+    Parameters
+    ----------
+    entry : Entry
+        A bench entry.
+    sc : Scenario, optional
+        A training scenario of the entry (default the first training case's).
+
+    Returns
+    -------
+    dict
+        ``{controller.<builtin>.<key>: SI value}`` for every searched key.
+    """
+    from ..studies import parse_param
+
+    sc = sc or training_scenario(TRAINING[0], entry)
+    pre = f"controller.{entry.builtin}."
+    out = {}
+    for spec in TUNING["params"][entry.name]:
+        key = spec.split("=")[0]
+        p = parse_param(pre + spec, None)
+        v = 0.0 if key in TUNING["step_keys"] else float(sc[pre + key])
+        out[pre + key] = min(max(v, p.lo), p.hi)
+    return out
+
+
+def _runs(n: int, k: int, m: int) -> list[int]:
+    """``n`` trials as ``k`` exploring searches of ``m`` trials and a final one with the
+    rest (``k`` = 1: one search of all ``n``)."""
+    if k == 1:
+        return [n]
+    if k < 1 or m < 1 or k * m >= n:
+        raise ValueError(f"tuning restarts = {k} of {m} trials: must leave trials for the "
+                         f"final search of the {n}")
+    return [m] * k + [n - k * m]
+
+
 def tune_entry(name: str, trials: int | None = None, training: Sequence[str] | None = None,
-               workers: int | None = None, executor: Any = None, progress: bool = True
-               ) -> dict:
+               workers: int | None = None, executor: Any = None, progress: bool = True,
+               procedure: dict | None = None) -> dict:
     """Tune one entry by the procedure of :data:`TUNING`.
+
+    ``TUNING["restarts"]`` (k) independent exploring searches of
+    ``TUNING["restart_trials"]`` trials each (seeds ``seed`` .. ``seed + k - 1``), then a
+    final search (seed ``seed + k``) with the rest of the trials that evaluates first the
+    entry's :func:`start_point` (when ``TUNING["start"]`` is ``"untuned"``) and each
+    exploring search's best point, and refines from them; the best point of all is kept.
+    With k = 1, one search of all the trials.
 
     Parameters
     ----------
     name : str
         Entry of :data:`CONTROLLERS`.
     trials : int, optional
-        Default ``TUNING["trials"]`` (tests give fewer).
+        Default ``TUNING["trials"]`` (tests give fewer), the total over the restarts.
     training : sequence of str, optional
         Names of :data:`TRAINING` cases (default all).
     workers, executor, progress
         As :func:`ehalab.studies.tune`.
+    procedure : dict, optional
+        Replaces items of :data:`TUNING` (``sampler``, ``restarts``, ``start``,
+        ``seed``): for studies of the procedure itself, never for the league.
 
     Returns
     -------
     dict
         ``gains`` and ``step_gains`` (``{key: SI value}``), ``objective``,
-        ``trials``, ``seed``, ``sampler``, ``training_cases`` (names, bases and
-        overrides), ``sensing``, ``date``, ``ehalab_version``, ``elapsed_s``.
+        ``trials``, ``seed``, ``sampler``, ``restarts``, ``start``, ``runs`` (each
+        search's seed, trials and best objective), ``training_cases`` (names, bases
+        and overrides), ``sensing``, ``date``, ``ehalab_version``, ``elapsed_s``.
     """
     from .. import __version__, studies
 
     e = _entry(name)
     if name not in TUNING["params"]:
         raise ValueError(f"bench controller {name!r}: no search space in TUNING['params']")
+    proc = {**TUNING, **(procedure or {})}
     cases = [_training(n) for n in (training or TUNING["training"])]
     scen = [training_scenario(c, e) for c in cases]
     steps = [s["reference.kind"] == "steps" for s in scen]
     pre = f"controller.{e.builtin}."
     params = [pre + p for p in TUNING["params"][name]]
     step_keys = {pre + k for k in TUNING["step_keys"]} & {p.split("=")[0] for p in params}
-    n = int(trials or TUNING["trials"])
+    n = int(trials or proc["trials"])
+    starts = [start_point(e, scen[0])] if proc["start"] == "untuned" else []
     t0 = time.perf_counter()
-    r = studies.tune(scen, e.builtin, params, objective=training_objective(steps), trials=n,
-                     seed=TUNING["seed"], t_start=[training_window(s) for s in scen],
-                     applies={k: [i for i, st in enumerate(steps) if st] for k in step_keys},
-                     workers=workers, executor=executor, progress=progress)
-    best = {k[len(pre):]: float(v) for k, v in r.best_params.items()}
+    runs, best, bests = [], None, []
+    plan = _runs(n, int(proc["restarts"]), int(proc.get("restart_trials", 0)))
+    for i, ni in enumerate(plan):
+        final = i == len(plan) - 1
+        if final and len(plan) > 1:
+            starts = starts + [b for b in bests if b not in starts]
+        r = studies.tune(scen, e.builtin, params, objective=training_objective(steps),
+                         trials=ni, seed=int(proc["seed"]) + i, sampler=proc["optuna_sampler"],
+                         start=starts[:ni] if final else [],
+                         t_start=[training_window(s) for s in scen],
+                         applies={k: [j for j, st in enumerate(steps) if st] for k in step_keys},
+                         workers=workers, executor=executor, progress=progress)
+        v = float(r.best_value) if r.best_params else float("inf")
+        runs.append({"seed": int(proc["seed"]) + i, "trials": ni, "objective": v})
+        bests += [dict(r.best_params)] if r.best_params else []
+        if best is None or v < best[0]:
+            best = (v, r.best_params)
+    got = {k[len(pre):]: float(v) for k, v in best[1].items()}
     steps_only = {k[len(pre):] for k in step_keys}
     return {
-        "gains": {k: v for k, v in best.items() if k not in steps_only},
-        "step_gains": {k: v for k, v in best.items() if k in steps_only},
-        "objective": float(r.best_value), "objective_function": TUNING["objective"],
-        "trials": n, "seed": TUNING["seed"], "sampler": TUNING["sampler"],
-        "search": list(TUNING["params"][name]),
+        "gains": {k: v for k, v in got.items() if k not in steps_only},
+        "step_gains": {k: v for k, v in got.items() if k in steps_only},
+        "objective": best[0], "objective_function": proc["objective"],
+        "trials": n, "seed": int(proc["seed"]), "sampler": proc["sampler"],
+        "restarts": int(proc["restarts"]), "restart_trials": int(proc.get("restart_trials", 0)),
+        "start": proc["start"],
+        "start_point": ({k[len(pre):]: v for k, v in starts[0].items()}
+                        if proc["start"] == "untuned" else {}),
+        "runs": runs, "search": list(TUNING["params"][name]),
         "training_cases": [{"name": c["name"], "base": c["base"],
                             "overrides": c["overrides"]} for c in cases],
         "sensing": sensing(e)[0],

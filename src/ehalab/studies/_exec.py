@@ -214,9 +214,10 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
             yield ex, n
         except BaseException:
             # stop now: running batches are lost anyway (only finished ones are stored)
-            for p in list(getattr(ex, "_processes", {}).values()):
-                p.terminate()
-            ex.shutdown(wait=True, cancel_futures=True)
+            with _quiet_broken_pool():
+                for p in list(getattr(ex, "_processes", {}).values()):
+                    p.terminate()
+                ex.shutdown(wait=True, cancel_futures=True)
             raise
         ex.shutdown(wait=True)
         return
@@ -262,6 +263,28 @@ def open_executor(executor: str | cf.Executor | Any | None = "processes",
                 cluster.close()
         finally:
             log.setLevel(level)
+
+
+@contextmanager
+def _quiet_broken_pool():
+    """While a process pool is stopped on purpose, drop the ``InvalidStateError`` its
+    manager thread raises (Python 3.11) when it marks the futures we cancelled as broken
+    (``terminate_broken`` calls ``set_exception`` on them): a traceback on stderr before
+    the interrupt's one-line message, about a state we chose. Any other exception of any
+    thread still goes to the previous hook."""
+    old = threading.excepthook
+
+    def hook(args):
+        if issubclass(args.exc_type, cf.InvalidStateError) and \
+                type(args.thread).__name__ == "_ExecutorManagerThread":
+            return
+        old(args)
+
+    threading.excepthook = hook
+    try:
+        yield
+    finally:
+        threading.excepthook = old
 
 
 def _quiet_distributed_log() -> None:

@@ -59,6 +59,8 @@ ObjectiveFn = Callable[[list], float]
 _AGG = {"mean": np.mean, "max": np.max, "median": np.median}
 #: most sampled cases per scenario and trial (each trial runs them all in one task)
 MAX_CASES = 100_000
+#: the samplers :func:`tune` offers: Optuna's TPESampler options of each
+SAMPLERS: dict[str, dict] = {"tpe": {}, "tpe-explore": {"n_startup_trials": 40}}
 
 
 def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | None = None,
@@ -72,6 +74,7 @@ def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | No
          resume: bool = False, overwrite: bool = False,
          t_start: float | Sequence[float | None] | None = None,
          applies: Mapping[str, Sequence[int]] | None = None,
+         sampler: str = "tpe", start: Sequence[Mapping[str, Any]] = (),
          progress: bool = True, report: str | Path | None = None) -> TuneResult:
     """Tune controller gains (or any keys) with Optuna.
 
@@ -122,6 +125,14 @@ def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | No
         Tuned key -> indices of the scenarios it is applied to (default: all);
         on the others the scenario's own value stands (a step prefilter tuned on
         the step scenarios of a mixed set).
+    sampler : {"tpe", "tpe-explore"}
+        Optuna's TPE sampler with its defaults (``"tpe"``; Optuna 5: multivariate,
+        10 random start-up trials), or with 40 random start-up trials
+        (``"tpe-explore"``) before it models the objective.
+    start : sequence of mapping, optional
+        Points evaluated first, before the sampler's own (``{key: value}``, every
+        tuned key, each value inside its range): Optuna's ``enqueue_trial``. A
+        resumed study does not enqueue them again.
     overrides, output, workers, executor, scheduler, resume, overwrite, progress, report
         As :func:`sweep`; ``workers`` trials are evaluated at a time.
 
@@ -142,6 +153,7 @@ def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | No
     ps, ds, trials, samples = _tune_args(sch, params, dists, objective, aggregate, direction,
                                          trials, samples, seed)
     keys = [p.key for p in ps]
+    starts = _starts(start, ps, sampler)
     nsamp = (samples or 16) if ds else 1
     check_runs(trials * nsamp * len(bases), f"tune: {trials:,} trials x {nsamp:,} cases x "
                f"{len(bases)} scenario(s)")
@@ -154,6 +166,7 @@ def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | No
     spec.update(scenarios=[b.source for b in bases], params=[p.to_dict() for p in ps],
                 direction=direction, dists=[d.to_dict() for d in ds],
                 samples=nsamp if ds else 0, aggregate=aggregate, seed=int(seed),
+                sampler=sampler, start=[dict(p) for p in starts],
                 **_objective_spec(objective, masks if applies else None))
     pcols = {p.key: _param_type(p.key, sch) for p in ps}
     for d in ds:
@@ -166,7 +179,7 @@ def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | No
         if storage is None and op.persistent:
             storage = f"sqlite:///{store.path.with_suffix('.db')}"
         study = _optuna_study(optuna, study_name or "ehalab-tune", storage, seed, direction,
-                              resume, overwrite)
+                              resume, overwrite, (sampler, starts))
         if resume:
             store.verify()
         stored = read_results(store.path) if resume else None
@@ -281,17 +294,46 @@ def _tune_cases(bases: list[Scenario], ds: list, nsamp: int, seed: int) -> list[
     return cases
 
 
+def _starts(start, ps: list, sampler: str) -> list[dict]:
+    """The checked start points (every tuned key given, each value inside its range); the
+    sampler checked."""
+    if sampler not in SAMPLERS:
+        raise ScenarioError(f"tune: sampler {sampler!r}: must be one of {', '.join(SAMPLERS)}")
+    out = []
+    keys = [p.key for p in ps]
+    for i, p0 in enumerate(start or ()):
+        if not isinstance(p0, Mapping) or set(p0) != set(keys):
+            raise ScenarioError(f"tune: start point {i} {p0!r}: give a value for every tuned "
+                                f"key ({', '.join(keys)}) and no other")
+        pt = {}
+        for p in ps:
+            v = p0[p.key]
+            if p.choices:
+                if v not in p.choices:
+                    raise ScenarioError(f"tune: start point {i}: {p.key} = {v!r} is not one "
+                                        f"of {list(p.choices)}")
+            elif not (isinstance(v, (int, float, np.number)) and math.isfinite(v)
+                      and p.lo <= v <= p.hi):
+                raise ScenarioError(f"tune: start point {i}: {p.key} = {v!r} is outside its "
+                                    f"range {p.lo:g}..{p.hi:g}")
+            pt[p.key] = v
+        out.append(pt)
+    return out
+
+
 def _optuna_study(optuna, name: str, storage: str | None, seed: int, direction: str,
-                  resume: bool, overwrite: bool):
+                  resume: bool, overwrite: bool, how: tuple = ("tpe", ())):
     """The Optuna study: new, resumed or overwritten (an existing one without --resume or
-    --overwrite is a :class:`StudyExistsError`)."""
+    --overwrite is a :class:`StudyExistsError`); ``how`` = (sampler, start points), the
+    points enqueued in a study that has no trial yet."""
+    sampler, starts = how
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     if overwrite and storage:
         try:
             optuna.delete_study(study_name=name, storage=storage)
         except KeyError:
             pass
-    sampler = optuna.samplers.TPESampler(seed=seed)
+    smp = optuna.samplers.TPESampler(seed=seed, **SAMPLERS[sampler])
     if not resume and storage:
         try:
             optuna.load_study(study_name=name, storage=storage)
@@ -299,8 +341,12 @@ def _optuna_study(optuna, name: str, storage: str | None, seed: int, direction: 
                                    "--resume or --overwrite")
         except KeyError:
             pass
-    return optuna.create_study(storage=storage, study_name=name, sampler=sampler,
-                               direction=direction, load_if_exists=bool(resume))
+    study = optuna.create_study(storage=storage, study_name=name,
+                                direction=direction, load_if_exists=bool(resume), sampler=smp)
+    if not study.get_trials(deepcopy=False):
+        for p0 in starts:
+            study.enqueue_trial(p0, skip_if_exists=True)
+    return study
 
 
 def _recover(optuna, study, stored, objective, aggregate: str, cases: list) -> int:
