@@ -210,6 +210,12 @@ def test_the_package_file_covers_every_entry_with_one_budget():
     for name, rec in entries.TUNED.items():
         assert rec["trials"] == entries.TUNING["trials"], name
         assert rec["seed"] == entries.TUNING["seed"] and rec["sampler"] == entries.TUNING["sampler"]
+        assert (rec["start"], rec["restarts"]) == (entries.TUNING["start"],
+                                                   entries.TUNING["restarts"]), name
+        assert rec["start_point"] == {k[len(f"controller.{tuning._entry(name).builtin}."):]: v
+                                      for k, v in tuning.start_point(tuning._entry(name)).items()}
+        # the untuned gains are the first trial: the best can only be as good or better
+        assert len(rec["runs"]) == 1 and rec["runs"][0]["objective"] == rec["objective"]
         assert [c["name"] for c in rec["training_cases"]] == entries.TUNING["training"], name
         assert rec["search"] == entries.TUNING["params"][name], name
         assert tuning.provenance(name) == {"tuning_trials": rec["trials"],

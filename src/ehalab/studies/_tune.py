@@ -60,7 +60,7 @@ _AGG = {"mean": np.mean, "max": np.max, "median": np.median}
 #: most sampled cases per scenario and trial (each trial runs them all in one task)
 MAX_CASES = 100_000
 #: the samplers :func:`tune` offers: Optuna's TPESampler options of each
-SAMPLERS: dict[str, dict] = {"tpe": {}, "tpe-explore": {"n_startup_trials": 40}}
+SAMPLERS: dict[str, dict] = {"tpe": {}, "tpe-explore": {"n_startup_trials": 50}}
 
 
 def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | None = None,
@@ -127,8 +127,9 @@ def tune(scenario: str | Path | Scenario | dict | Sequence, controller: str | No
         the step scenarios of a mixed set).
     sampler : {"tpe", "tpe-explore"}
         Optuna's TPE sampler with its defaults (``"tpe"``; Optuna 5: multivariate,
-        10 random start-up trials), or with 40 random start-up trials
-        (``"tpe-explore"``) before it models the objective.
+        10 random start-up trials), or with 50 random start-up trials
+        (``"tpe-explore"``) before it models the objective: a wider look before TPE
+        settles in one basin (docs/controllers.md, section 18).
     start : sequence of mapping, optional
         Points evaluated first, before the sampler's own (``{key: value}``, every
         tuned key, each value inside its range): Optuna's ``enqueue_trial``. A
