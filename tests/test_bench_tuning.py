@@ -167,12 +167,12 @@ def test_tune_gains_keeps_the_entries_already_in_the_file(tiny, tmp_path):
 def test_cli_tune_gains_writes_tuned_json(tmp_path, monkeypatch, capsys):
     from ehalab.cli import main
 
-    monkeypatch.setitem(entries.TUNING, "trials", 1)
+    monkeypatch.setitem(entries.TUNING, "trials", 2)       # one trial for each search
     monkeypatch.setitem(entries.TUNING, "training", ["sine-1Hz-8mm-140kg-servo150"])
     assert main(["bench", "--tune-gains", "--controllers", "vffpi", "--out", str(tmp_path),
                  "--no-progress", "--executor", "serial"]) == 0
     assert str(tmp_path / "tuned.json") in capsys.readouterr().out
-    assert json.loads((tmp_path / "tuned.json").read_text())["entries"]["vffpi"]["trials"] == 1
+    assert json.loads((tmp_path / "tuned.json").read_text())["entries"]["vffpi"]["trials"] == 2
 
 
 def test_interrupted_tuning_keeps_the_finished_entries(tmp_path, monkeypatch, capsys):
@@ -210,17 +210,16 @@ def test_the_package_file_covers_every_entry_with_one_budget():
     for name, rec in entries.TUNED.items():
         assert rec["trials"] == entries.TUNING["trials"], name
         assert rec["seed"] == entries.TUNING["seed"] and rec["sampler"] == entries.TUNING["sampler"]
-        assert (rec["start"], rec["restarts"]) == (entries.TUNING["start"],
-                                                   entries.TUNING["restarts"]), name
-        assert rec["start_point"] == {k[len(f"controller.{tuning._entry(name).builtin}."):]: v
-                                      for k, v in tuning.start_point(tuning._entry(name)).items()}
-        # the untuned gains are the first trial: the best can only be as good or better
-        assert len(rec["runs"]) == 1 and rec["runs"][0]["objective"] == rec["objective"]
+        e = tuning._entry(name)
+        assert rec["start_point"] == {k[len(f"controller.{e.builtin}."):]: v
+                                      for k, v in tuning.start_point(e).items()}
+        assert [{k: r[k] for k in ("sampler", "trials", "start")} for r in rec["runs"]] == \
+            entries.TUNING["searches"], name
+        assert rec["objective"] == min(r["objective"] for r in rec["runs"]), name
         assert [c["name"] for c in rec["training_cases"]] == entries.TUNING["training"], name
         assert rec["search"] == entries.TUNING["params"][name], name
         assert tuning.provenance(name) == {"tuning_trials": rec["trials"],
                                            "training_cases": entries.TUNING["training"]}
-        e = tuning._entry(name)
         for k, v in rec["gains"].items():
             assert e.gains[f"controller.{e.builtin}.{k}"] == v
         for k, v in rec["step_gains"].items():
@@ -307,7 +306,7 @@ def test_tune_rejects_an_unknown_sampler():
                      executor="serial", progress=False)
 
 
-def test_restarts_explore_then_refine_from_their_best(monkeypatch):
+def test_the_searches_share_the_trials_and_the_best_is_kept(monkeypatch):
     calls = []
 
     def best(v):
@@ -318,23 +317,22 @@ def test_restarts_explore_then_refine_from_their_best(monkeypatch):
         def __init__(self, v):
             self.best_value, self.best_params = v, best(v)
 
-    def fake(*a, trials, seed, start, **kw):
-        calls.append((trials, seed, start))
-        return R({0: 9.0, 1: 7.0, 2: 8.0, 3: 7.5}[seed])
+    def fake(*a, trials, seed, start, sampler, **kw):
+        calls.append((trials, seed, sampler, start))
+        return R({"tpe": 9.0, "tpe-explore": 7.0}[sampler])
 
     monkeypatch.setattr(studies, "tune", fake)
-    rec = tuning.tune_entry("pid", trials=12, progress=False,
-                            procedure={"restarts": 3, "restart_trials": 2, "start": "untuned"})
     untuned = tuning.start_point(tuning._entry("pid"))
-    # three exploring searches of 2 trials, then one of the other 6 from the untuned gains
-    # and the three best points
-    assert [(c[0], c[1]) for c in calls] == [(2, 0), (2, 1), (2, 2), (6, 3)]
-    assert [c[2] for c in calls[:3]] == [[], [], []]
-    assert calls[3][2] == [untuned, best(9.0), best(7.0), best(8.0)]
-    assert rec["objective"] == 7.0 and rec["gains"]["kp"] == 7.0   # the best of all
-    assert [r["objective"] for r in rec["runs"]] == [9.0, 7.0, 8.0, 7.5]
+    rec = tuning.tune_entry("pid", progress=False)       # the package's procedure
+    assert calls == [(150, 0, "tpe", []), (150, 0, "tpe-explore", [untuned])]
+    assert rec["trials"] == entries.TUNING["trials"] == 300
+    assert rec["objective"] == 7.0 and rec["gains"]["kp"] == 7.0   # the best of both
+    assert [(r["sampler"], r["start"], r["objective"]) for r in rec["runs"]] == [
+        ("tpe", "none", 9.0), ("tpe-explore", "untuned", 7.0)]
     assert rec["start_point"] == {"kp": 50.0, "ki": pytest.approx(9.948376736367678),
                                   "kd": pytest.approx(6.283185307179585), "prefilter_tau": 0.0}
-    with pytest.raises(ValueError, match="must leave trials for the final search"):
-        tuning.tune_entry("pid", trials=6, progress=False,
-                          procedure={"restarts": 3, "restart_trials": 2})
+    calls.clear()
+    tuning.tune_entry("pid", trials=5, progress=False)   # a short test budget, split
+    assert [c[0] for c in calls] == [3, 2]
+    with pytest.raises(ValueError, match="1 trials for 2 searches"):
+        tuning.tune_entry("pid", trials=1, progress=False)

@@ -272,17 +272,19 @@ TRAINING: list[dict] = [
 _SMC_COMMON = ["lambda=2:30:log", "q_a=1e-5:1e-1:log", "observer_bandwidth=5:150:log"]
 _PREFILTER = "prefilter_tau=0:1"
 
-#: one tuning procedure for every entry: the same sampler, seed, trial count, training set
-#: and objective (:func:`ehalab.bench.score.objective` over the training runs); the first
-#: trial is the entry's untuned gains, the next 49 random, then TPE (``restarts`` > 1:
-#: exploring searches and a refining one, a variant compared in docs/controllers.md
-#: section 18 and not used); each entry's search space (``controller.<builtin>.`` keys,
-#: SI) in ``params``, its step reference shaping (``prefilter_tau``, applied on step cases
-#: only) included
+#: one tuning procedure for every entry: the same searches, seed, trial count, training set
+#: and objective (:func:`ehalab.bench.score.objective` over the training runs), the best
+#: point of two independent TPE searches of 150 trials: Optuna's defaults (10 random
+#: start-up trials), and one started wide (the entry's untuned gains first, then 49 random
+#: trials: ``tpe-explore``); docs/controllers.md section 18. Each entry's search space
+#: (``controller.<builtin>.`` keys, SI) in ``params``, its step reference shaping
+#: (``prefilter_tau``, applied on step cases only) included
 TUNING = {
-    "trials": 150, "seed": 0,
-    "sampler": "optuna TPESampler (50 random start-up trials; the untuned gains first)",
-    "optuna_sampler": "tpe-explore", "restarts": 1, "restart_trials": 0, "start": "untuned",
+    "trials": 300, "seed": 0,
+    "sampler": "optuna TPESampler: the best of 150 trials with its defaults and 150 started "
+               "wide (the untuned gains, 49 random, then TPE)",
+    "searches": [{"sampler": "tpe", "trials": 150, "start": "none"},
+                 {"sampler": "tpe-explore", "trials": 150, "start": "untuned"}],
     "objective": "ehalab.bench.score.objective",
     "training": [c["name"] for c in TRAINING],
     "step_keys": ["prefilter_tau"],

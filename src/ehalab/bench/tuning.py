@@ -230,15 +230,20 @@ def start_point(entry: Entry, sc=None) -> dict[str, float]:
     return out
 
 
-def _runs(n: int, k: int, m: int) -> list[int]:
-    """``n`` trials as ``k`` exploring searches of ``m`` trials and a final one with the
-    rest (``k`` = 1: one search of all ``n``)."""
-    if k == 1:
-        return [n]
-    if k < 1 or m < 1 or k * m >= n:
-        raise ValueError(f"tuning restarts = {k} of {m} trials: must leave trials for the "
-                         f"final search of the {n}")
-    return [m] * k + [n - k * m]
+def _plan(proc: dict, n: int | None) -> list[dict]:
+    """The searches of a procedure, their trials scaled to a total ``n`` (tests) or as
+    given."""
+    searches = [dict(x) for x in proc["searches"]]
+    if not searches:
+        raise ValueError("tuning procedure: give at least one search")
+    total = sum(int(x["trials"]) for x in searches)
+    if n is not None and n != total:
+        k = len(searches)
+        if n < k:
+            raise ValueError(f"tuning: {n} trials for {k} searches: give at least {k}")
+        for i, x in enumerate(searches):
+            x["trials"] = n // k + (1 if i < n % k else 0)
+    return searches
 
 
 def tune_entry(name: str, trials: int | None = None, training: Sequence[str] | None = None,
@@ -246,34 +251,33 @@ def tune_entry(name: str, trials: int | None = None, training: Sequence[str] | N
                procedure: dict | None = None) -> dict:
     """Tune one entry by the procedure of :data:`TUNING`.
 
-    ``TUNING["restarts"]`` (k) independent exploring searches of
-    ``TUNING["restart_trials"]`` trials each (seeds ``seed`` .. ``seed + k - 1``), then a
-    final search (seed ``seed + k``) with the rest of the trials that evaluates first the
-    entry's :func:`start_point` (when ``TUNING["start"]`` is ``"untuned"``) and each
-    exploring search's best point, and refines from them; the best point of all is kept.
-    With k = 1, one search of all the trials.
+    The procedure is a set of independent searches (``TUNING["searches"]``: each a
+    sampler of :data:`ehalab.studies.SAMPLERS`, a trial count and a start, ``"untuned"``
+    to evaluate the entry's :func:`start_point` first), every one with the seed
+    ``TUNING["seed"]``; the best point of all is kept.
 
     Parameters
     ----------
     name : str
         Entry of :data:`CONTROLLERS`.
     trials : int, optional
-        Default ``TUNING["trials"]`` (tests give fewer), the total over the restarts.
+        The total over the searches, split evenly (tests give few); default their own.
     training : sequence of str, optional
         Names of :data:`TRAINING` cases (default all).
     workers, executor, progress
         As :func:`ehalab.studies.tune`.
     procedure : dict, optional
-        Replaces items of :data:`TUNING` (``sampler``, ``restarts``, ``start``,
-        ``seed``): for studies of the procedure itself, never for the league.
+        Replaces items of :data:`TUNING` (``searches``, ``seed``): for studies of the
+        procedure itself, never for the league.
 
     Returns
     -------
     dict
         ``gains`` and ``step_gains`` (``{key: SI value}``), ``objective``,
-        ``trials``, ``seed``, ``sampler``, ``restarts``, ``start``, ``runs`` (each
-        search's seed, trials and best objective), ``training_cases`` (names, bases
-        and overrides), ``sensing``, ``date``, ``ehalab_version``, ``elapsed_s``.
+        ``trials`` (the total), ``seed``, ``sampler``, ``runs`` (each search's
+        sampler, start, trials and best objective), ``start_point``,
+        ``training_cases`` (names, bases and overrides), ``sensing``, ``date``,
+        ``ehalab_version``, ``elapsed_s``.
     """
     from .. import __version__, studies
 
@@ -287,24 +291,19 @@ def tune_entry(name: str, trials: int | None = None, training: Sequence[str] | N
     pre = f"controller.{e.builtin}."
     params = [pre + p for p in TUNING["params"][name]]
     step_keys = {pre + k for k in TUNING["step_keys"]} & {p.split("=")[0] for p in params}
-    n = int(trials or proc["trials"])
-    starts = [start_point(e, scen[0])] if proc["start"] == "untuned" else []
+    plan = _plan(proc, int(trials or proc["trials"]))
+    untuned = start_point(e, scen[0])
     t0 = time.perf_counter()
-    runs, best, bests = [], None, []
-    plan = _runs(n, int(proc["restarts"]), int(proc.get("restart_trials", 0)))
-    for i, ni in enumerate(plan):
-        final = i == len(plan) - 1
-        if final and len(plan) > 1:
-            starts = starts + [b for b in bests if b not in starts]
+    runs, best = [], None
+    for x in plan:
         r = studies.tune(scen, e.builtin, params, objective=training_objective(steps),
-                         trials=ni, seed=int(proc["seed"]) + i, sampler=proc["optuna_sampler"],
-                         start=starts[:ni] if final else [],
+                         trials=int(x["trials"]), seed=int(proc["seed"]), sampler=x["sampler"],
+                         start=[untuned] if x["start"] == "untuned" else [],
                          t_start=[training_window(s) for s in scen],
                          applies={k: [j for j, st in enumerate(steps) if st] for k in step_keys},
                          workers=workers, executor=executor, progress=progress)
         v = float(r.best_value) if r.best_params else float("inf")
-        runs.append({"seed": int(proc["seed"]) + i, "trials": ni, "objective": v})
-        bests += [dict(r.best_params)] if r.best_params else []
+        runs.append({**x, "objective": v})
         if best is None or v < best[0]:
             best = (v, r.best_params)
     got = {k[len(pre):]: float(v) for k, v in best[1].items()}
@@ -313,12 +312,10 @@ def tune_entry(name: str, trials: int | None = None, training: Sequence[str] | N
         "gains": {k: v for k, v in got.items() if k not in steps_only},
         "step_gains": {k: v for k, v in got.items() if k in steps_only},
         "objective": best[0], "objective_function": proc["objective"],
-        "trials": n, "seed": int(proc["seed"]), "sampler": proc["sampler"],
-        "restarts": int(proc["restarts"]), "restart_trials": int(proc.get("restart_trials", 0)),
-        "start": proc["start"],
-        "start_point": ({k[len(pre):]: v for k, v in starts[0].items()}
-                        if proc["start"] == "untuned" else {}),
-        "runs": runs, "search": list(TUNING["params"][name]),
+        "trials": sum(int(x["trials"]) for x in plan), "seed": int(proc["seed"]),
+        "sampler": proc["sampler"], "runs": runs,
+        "start_point": {k[len(pre):]: v for k, v in untuned.items()},
+        "search": list(TUNING["params"][name]),
         "training_cases": [{"name": c["name"], "base": c["base"],
                             "overrides": c["overrides"]} for c in cases],
         "sensing": sensing(e)[0],
