@@ -442,17 +442,19 @@ def tuned_markdown() -> str:
     -------
     str
         One row per entry of :data:`CONTROLLERS`: its class, the tuned gains and step
-        prefilter (3 digits, SI), the objective reached and the trial count.
+        prefilter (3 digits, SI), the objective reached, each search's best objective
+        and the trial count.
     """
     rows = ["| entry | class | tuned gains (SI, 3 digits) | step prefilter τ [s] | "
-            "objective | trials |", "|---|---|---|---|---|---|"]
+            "objective | best of each search | trials |", "|---|---|---|---|---|---|---|"]
     for e in CONTROLLERS:
         t = TUNED.get(e.name)
         if t is None:
-            rows.append(f"| `{e.name}` | {e.cls} | not tuned | - | - | 0 |")
+            rows.append(f"| `{e.name}` | {e.cls} | not tuned | - | - | - | 0 |")
             continue
         g = ", ".join(f"{k} {_fmt(v)}" for k, v in t["gains"].items())
         tau = _fmt(t["step_gains"].get("prefilter_tau", 0.0))
+        each = " / ".join(f"{r['sampler']} {r['objective']:.3f}" for r in t.get("runs", []))
         rows.append(f"| `{e.name}` | {e.cls} | {g} | {tau} | {t['objective']:.3f} | "
-                    f"{t['trials']} |")
+                    f"{each or '-'} | {t['trials']} |")
     return "\n".join(rows) + "\n"
