@@ -1,9 +1,10 @@
 """What knowing the reference period buys the paper's AFSMC, beyond the league's budget.
 
-The league tunes every entry with the same 150 TPE trials (docs/controllers.md, section 18);
-there the period-free AFSMC (`afsmc-const`, harmonics 0) ended in a sluggish corner. This
-script tunes `afsmc-paper` (Fourier basis on the reference period) and `afsmc-const` by the
-same procedure (same training cases, sensing, objective and seed) with a larger, equal budget,
+The league tunes every entry with the same 300 trials, two TPE searches of 150 (docs/controllers.md,
+section 18); with one search of 150 the period-free AFSMC (`afsmc-const`, harmonics 0) ended in a
+sluggish corner. This script tunes `afsmc-paper` (Fourier basis on the reference period) and
+`afsmc-const` by the same procedure (same searches, training cases, sensing, objective and seed)
+with a larger, equal budget (``--trials``, split evenly over the searches),
 then runs both on the paper's sine cases under the headline sensing (x, p1, p2) and prints
 RMSE and TV(u) over the steady window (t >= 10 s).
 
