@@ -53,7 +53,18 @@ static void share(const eha_inst *c, double p, double vc, double qnet, double vo
 {
     const double *q = c->p;
     double z = (p + q[P_ATM] - q[P_VAP]) / q[P_CAV_TR], zc = vc / q[VBAND], zq = 0.5 - qnet / Q_BAND;
-    double sg = eha_smoothstep(zq), h = eha_smoothstep(zc);
+    double sg, h;
+    o->bm = eha_mixture_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP]);
+    o->vl = vol - vc; /* V_c >= 0 but for rounding: no kink at 0 */
+    if (z >= 1.0) { /* above the band: all liquid (S = 1, and 1 - S = 0 zeroes g's terms) */
+        o->s = 1.0;
+        o->mu = o->ds = o->dg = o->dgq = 0.0;
+        o->g = 1.0;
+        o->lam = 1.0;
+        return;
+    }
+    sg = eha_smoothstep(zq);
+    h = eha_smoothstep(zc);
     o->s = eha_smoothstep(z);
     o->mu = eha_smoothstep(1.0 - z); /* 1 - S(z) without the cancellation near 1 */
     o->ds = eha_smoothstep_d(z) / q[P_CAV_TR];
@@ -64,8 +75,6 @@ static void share(const eha_inst *c, double p, double vc, double qnet, double vo
     o->dgq *= eha_smoothstep(1.0 - z); /* d lambda / dQ = -(1 - S) dgq */
     o->mu *= o->g;                   /* 1 - lambda */
     o->lam = 1.0 - o->mu;
-    o->bm = eha_mixture_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP]);
-    o->vl = vol - vc; /* V_c >= 0 but for rounding: no kink at 0 */
 }
 
 /* exp(x) for |x| < 1/64 (volume.c's) */

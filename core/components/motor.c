@@ -111,7 +111,7 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     double w = y[c->s0], pel, *scr = e->scr[c->idx];
     drive d;
     evaluate(c, e->s[c->node[0]], y, &d);
-    dy[c->s0] = (p[KT] * d.i - p[BV] * w - p[BC] * tanh(w / p[WS]) + e->f[c->node[1]]) / p[INERTIA];
+    dy[c->s0] = (p[KT] * d.i - p[BV] * w - p[BC] * eha_tanh(w / p[WS]) + e->f[c->node[1]]) / p[INERTIA];
     if (c->active == 3) {
         double di = (d.v - p[RES] * d.i - p[KT] * w) / p[IND];
         dy[c->s0 + 1] = d.e + (d.isat - d.iref) / c->d[0] + (d.v - d.vcmd) / (p[IND] * p[WCUR] * c->d[0]);
@@ -137,7 +137,7 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
 {
     const double *p = c->p;
     int r = c->s0, n = c->node[1], k;
-    double w = y[r], th = tanh(w / p[WS]), kp = c->d[0], ki = c->d[1];
+    double w = y[r], th = eha_tanh(w / p[WS]), kp = c->d[0], ki = c->d[1];
     /* d iref / d(w, z); d isat likewise when inside the current limit */
     double drw = -kp, drz = ki, dsw, dsz;
     drive d;
@@ -226,7 +226,7 @@ static void power(const eha_inst *c, const eha_eval *e, const double *y, const d
     pw[1] = e->f[c->node[1]] * w;
     pw[2] = p[RES] * d.i * d.i;
     pw[3] = p[BV] * w * w;
-    pw[4] = p[BC] * tanh(w / p[WS]) * w;
+    pw[4] = p[BC] * eha_tanh(w / p[WS]) * w;
 }
 
 static void stored(const eha_inst *c, const eha_eval *e, const double *y, double *en)

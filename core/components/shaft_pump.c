@@ -81,7 +81,7 @@ static int flows(const eha_inst *c, eha_eval *e, const double *y, double *dy)
 {
     int a = c->node[0], b = c->node[1], s = c->node[2], dr = c->node[3];
     double w = e->v[s], pa = e->p[a], pb = e->p[b], pd = e->p[dr], dp = pa - pb;
-    double th = tanh(w / c->p[WS]), fill = fill_ratio(c, e, th, NULL, NULL, NULL);
+    double th = eha_tanh(w / c->p[WS]), fill = fill_ratio(c, e, th, NULL, NULL, NULL);
     double cs = c->p[CS] / e->visc_ratio, ce = c->p[CE] / e->visc_ratio; /* laminar: 1 / viscosity */
     double q = fill * c->d[0] * w - cs * dp;
     double qea = ce * (pa - pd), qeb = ce * (pb - pd), *scr = e->scr[c->idx];
@@ -102,7 +102,7 @@ static void jacobian(const eha_inst *c, const eha_eval *e, const double *y, eha_
 {
     int a = c->node[0], b = c->node[1], s = c->node[2], dr = c->node[3];
     int ks = eha_jac_col(J, s), ka = eha_jac_col(J, a), kb = eha_jac_col(J, b);
-    double w = e->v[s], dp = e->p[a] - e->p[b], th = tanh(w / c->p[WS]);
+    double w = e->v[s], dp = e->p[a] - e->p[b], th = eha_tanh(w / c->p[WS]);
     double fpa, fpb, fw, fill = fill_ratio(c, e, th, &fpa, &fpb, &fw);
     double g = 1.0 / c->p[ETA_HM] - 1.0, sdp = dp > 0.0 ? 1.0 : (dp < 0.0 ? -1.0 : 0.0);
     double tdp = c->d[1] * (1.0 + g * sdp * th);
@@ -143,7 +143,7 @@ static void output(const eha_inst *c, const eha_eval *e, const double *y, const 
     out[1] = y[c->q0];
     out[2] = y[c->q0 + 1];
     out[3] = y[c->q0 + 2];
-    out[4] = torque(c, e, e->p[a] - e->p[b], w, tanh(w / c->p[WS]));
+    out[4] = torque(c, e, e->p[a] - e->p[b], w, eha_tanh(w / c->p[WS]));
     out[5] = e->scr[c->idx][0];
     out[6] = dy[c->q0 + 3];
     out[7] = y[c->q0 + 3];
@@ -163,7 +163,7 @@ static void power(const eha_inst *c, const eha_eval *e, const double *y, const d
 {
     int a = c->node[0], b = c->node[1], dr = c->node[3];
     double w = e->v[c->node[2]], pa = e->p[a], pb = e->p[b], pd = e->p[dr], dp = pa - pb;
-    double th = tanh(w / c->p[WS]), ce = c->p[CE] / e->visc_ratio;
+    double th = eha_tanh(w / c->p[WS]), ce = c->p[CE] / e->visc_ratio;
     (void)y;
     pw[0] = torque(c, e, dp, w, th) * w;
     pw[1] = (c->d[1] * w - dy[c->q0]) * dp;

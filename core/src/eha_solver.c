@@ -316,7 +316,7 @@ static inline int w_couple(int ld, double jac[][ld], int nd, int *act, int *fre,
     return m;
 }
 
-static void w_solve_reduced(int ld, double a[][ld], const double *dinv, const int *piv, double *b,
+static inline void w_solve_reduced(int ld, double a[][ld], const double *dinv, const int *piv, double *b,
                             int nd, int m, const int *act, const int *fre, double jac[][ld], double hs)
 {
     double bc[EHA_MAXSTATE];
@@ -555,6 +555,7 @@ static int extrapolation(eha_solver *s, ctx *c, double t0, double t1, double *y)
     /* the same circuit with its energy ledger on (16 more quadratures) */
     if (c->n == 32 && c->nd == 6) return ex_body(s, c, t0, t1, y, 32, 6);
     if (c->n == 17 && c->nd == 6) return ex_body(s, c, t0, t1, y, 17, 6); /* its heat only */
+    if (c->n == 22 && c->nd == 9) return ex_body(s, c, t0, t1, y, 22, 9); /* eha-drive */
     return ex_body(s, c, t0, t1, y, c->n, c->nd);
 }
 

@@ -251,6 +251,9 @@ static inline double eha_valve_law(const double *law, double g, double gl, doubl
         if (ddp) { *ddp = gl + (g - gl) * lam; *dlam = (g - gl) * dp; }
         return (gl + (g - gl) * lam) * dp;
     }
+    /* closed (lambda = 0 outside its band): the turbulent term is (G - G_leak) 0 f,
+     * so a flow-only call skips f (the same value; most calls meet a valve shut) */
+    if (!ddp && lam == 0.0) return gl * dp;
     k = sqrt(law[1]);
     f = eha_orifice_flow(k, dp, law[2]);
     if (ddp) { *ddp = gl + (g - gl) * lam * eha_orifice_flow_d(k, dp, law[2]); *dlam = (g - gl) * f; }
@@ -286,6 +289,20 @@ static inline void eha_jac_pass(eha_jac *J, int a, int b, int n, double dflow)
     if (k < 0) return;
     J->dq[a][k] -= dflow;
     J->dq[b][k] += dflow;
+}
+
+/* tanh(x) through one exp: libm's tanh goes through expm1 at about twice the
+ * cost. Its absolute error is below 3e-16 (the relative error grows as |x| ->
+ * 0, where 1 - e^-2|x| cancels): made for the smooth signs of Coulomb laws and
+ * direction blends (the motor's and the shaft pump's), whose values matter
+ * absolutely, not for a small argument's relative digits */
+static inline double eha_tanh(double x)
+{
+    double a = fabs(x), e, t;
+    if (!(a <= 22.0)) return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x); /* |tanh| = 1 in double; NaN stays */
+    e = exp(-2.0 * a);
+    t = (1.0 - e) / (1.0 + e);
+    return x < 0.0 ? -t : t;
 }
 
 /* derivative of eha_smoothstep */
