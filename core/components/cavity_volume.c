@@ -52,8 +52,7 @@ typedef struct split { double s, ds, g, dg, dgq, lam, mu, bm, vl; } split;
 static void share(const eha_inst *c, double p, double vc, double qnet, double vol, split *o)
 {
     const double *q = c->p;
-    double z = (p + q[P_ATM] - q[P_VAP]) / q[P_CAV_TR], zc = vc / q[VBAND], zq = 0.5 - qnet / Q_BAND;
-    double sg, h;
+    double z = (p + q[P_ATM] - q[P_VAP]) * c->d[1], zc, zq, sg, h;
     o->bm = eha_mixture_modulus(p, q[BETA], q[AIR], q[POLY_N], q[P_ATM], q[P_VAP]);
     o->vl = vol - vc; /* V_c >= 0 but for rounding: no kink at 0 */
     if (z >= 1.0) { /* above the band: all liquid (S = 1, and 1 - S = 0 zeroes g's terms) */
@@ -63,6 +62,8 @@ static void share(const eha_inst *c, double p, double vc, double qnet, double vo
         o->lam = 1.0;
         return;
     }
+    zc = vc / q[VBAND];
+    zq = 0.5 - qnet / Q_BAND;
     sg = eha_smoothstep(zq);
     h = eha_smoothstep(zc);
     o->s = eha_smoothstep(z);
@@ -77,12 +78,27 @@ static void share(const eha_inst *c, double p, double vc, double qnet, double vo
     o->lam = 1.0 - o->mu;
 }
 
-/* exp(x) for |x| < 1/64 (volume.c's) */
+/* exp(x) for |x| < 1/64: volume.c's degree-7 Taylor polynomial (remainder x^8 /
+ * 8! < 1e-19) evaluated by Estrin's scheme, whose three independent parts
+ * halve the serial chain of Horner's (the same sum to an ulp) */
 static double exp_small(double x)
 {
+    double x2, a, b, g;
     if (!(fabs(x) < 0.015625)) return exp(x);
-    return 1.0 + x * (1.0 + x * (1.0 / 2 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120
-           + x * (1.0 / 720 + x * (1.0 / 5040)))))));
+    x2 = x * x;
+    a = 1.0 / 2 + x * (1.0 / 6);
+    b = 1.0 / 24 + x * (1.0 / 120);
+    g = 1.0 / 720 + x * (1.0 / 5040);
+    return (1.0 + x) + x2 * (a + x2 * (b + x2 * g));
+}
+
+/* derived: d[0] = 1 / beta, d[1] = 1 / the cavitation transition */
+static int setup(eha_inst *c, int *bad)
+{
+    (void)bad;
+    c->d[0] = 1.0 / c->p[BETA];
+    c->d[1] = 1.0 / c->p[P_CAV_TR];
+    return EHA_OK;
 }
 
 static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
@@ -95,7 +111,7 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     if (!(o.vl > 0.0)) return EHA_ERR_STATE;
     dy[c->s0] = o.lam * o.bm / o.vl * qnet + (below > 0.0 ? below / 1e-4 : 0.0);
     dy[c->s0 + 1] = -o.mu * qnet;
-    dy[c->q0] = exp_small(p / q[BETA]) * e->q[n];
+    dy[c->q0] = exp_small(p * c->d[0]) * e->q[n];
     return EHA_OK;
 }
 
@@ -166,7 +182,7 @@ const eha_comp_class eha_comp_cavity_volume = {
     .quads = quads, .n_quads = 1,
     .outputs = outputs, .n_outputs = 3,
     .defines = 1,
-    .potential = eha_potential_state, .rates = rates, .init = init, .check = check,
+    .potential = eha_potential_state, .setup = setup, .rates = rates, .init = init, .check = check,
     .output = output, .jacobian = jacobian,
     .energy = energy, .n_energy = 1, .power = eha_node_power,
 };

@@ -55,7 +55,8 @@ static const eha_var_desc outputs[] = {
     {"i_lim", "", 1.0, "1 while the current limit holds the current, else 0"},
     {"v_lim", "", 1.0, "1 while the bus voltage holds the current, else 0"}};
 
-/* derived: d[0] K_p, d[1] K_i */
+/* derived: d[0] K_p, d[1] K_i; the reciprocals the rates multiply by: d[2]
+ * 1 / J, d[3] 1 / w_s, d[4] 1 / R, d[5] 1 / K_p */
 static int setup(eha_inst *c, int *bad)
 {
     double wp = c->p[WBW] / sqrt(3.0 + sqrt(10.0));
@@ -63,6 +64,10 @@ static int setup(eha_inst *c, int *bad)
     (void)bad;
     c->d[0] = 2.0 * jt * wp / c->p[KT];
     c->d[1] = jt * wp * wp / c->p[KT];
+    c->d[2] = 1.0 / c->p[INERTIA];
+    c->d[3] = 1.0 / c->p[WS];
+    c->d[4] = 1.0 / c->p[RES];
+    c->d[5] = 1.0 / c->d[0];
     c->active = c->p[IND] > 0.0 ? 3 : 2;
     return EHA_OK;
 }
@@ -91,7 +96,7 @@ static void evaluate(const eha_inst *c, double u, const double *y, drive *d)
         d->vlim = d->vcmd > p[VBUS] ? 1 : (d->vcmd < -p[VBUS] ? -1 : 0);
         d->v = clamp(d->vcmd, -p[VBUS], p[VBUS]);
     } else {
-        double hi = (p[VBUS] - p[KT] * w) / p[RES], lo = (-p[VBUS] - p[KT] * w) / p[RES];
+        double hi = (p[VBUS] - p[KT] * w) * c->d[4], lo = (-p[VBUS] - p[KT] * w) * c->d[4];
         d->vlim = d->isat > hi ? 1 : (d->isat < lo ? -1 : 0);
         d->i = d->vlim > 0 ? hi : (d->vlim < 0 ? lo : d->isat);
         d->v = p[RES] * d->i + p[KT] * w;
@@ -111,14 +116,14 @@ static int rates(const eha_inst *c, eha_eval *e, const double *y, double *dy)
     double w = y[c->s0], pel, *scr = e->scr[c->idx];
     drive d;
     evaluate(c, e->s[c->node[0]], y, &d);
-    dy[c->s0] = (p[KT] * d.i - p[BV] * w - p[BC] * eha_tanh(w / p[WS]) + e->f[c->node[1]]) / p[INERTIA];
+    dy[c->s0] = (p[KT] * d.i - p[BV] * w - p[BC] * eha_tanh(w * c->d[3]) + e->f[c->node[1]]) * c->d[2];
     if (c->active == 3) {
         double di = (d.v - p[RES] * d.i - p[KT] * w) / p[IND];
         dy[c->s0 + 1] = d.e + (d.isat - d.iref) / c->d[0] + (d.v - d.vcmd) / (p[IND] * p[WCUR] * c->d[0]);
         dy[c->s0 + 2] = di;
         pel = d.v * d.i;
     } else {
-        dy[c->s0 + 1] = d.e + (d.i - d.iref) / c->d[0];
+        dy[c->s0 + 1] = d.e + (d.i - d.iref) * c->d[5];
         dy[c->s0 + 2] = 0.0;
         pel = d.v * d.i;
     }

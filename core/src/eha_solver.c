@@ -5,6 +5,14 @@
 #include <math.h>
 #include <string.h>
 
+/* a helper inlined into each sized copy of the extrapolation body, so that its
+ * sizes are literal there too */
+#if defined(__GNUC__)
+#define EX_INLINE inline __attribute__((always_inline))
+#else
+#define EX_INLINE inline
+#endif
+
 /* sizes from the model (variable-length arrays on the stack: no heap) */
 #define N (c->n)
 #define ND (c->nd)
@@ -316,7 +324,7 @@ static inline int w_couple(int ld, double jac[][ld], int nd, int *act, int *fre,
     return m;
 }
 
-static inline void w_solve_reduced(int ld, double a[][ld], const double *dinv, const int *piv, double *b,
+static EX_INLINE void w_solve_reduced(int ld, double a[][ld], const double *dinv, const int *piv, double *b,
                             int nd, int m, const int *act, const int *fre, double jac[][ld], double hs)
 {
     double bc[EHA_MAXSTATE];

@@ -251,12 +251,17 @@ static inline double eha_valve_law(const double *law, double g, double gl, doubl
         if (ddp) { *ddp = gl + (g - gl) * lam; *dlam = (g - gl) * dp; }
         return (gl + (g - gl) * lam) * dp;
     }
-    /* closed (lambda = 0 outside its band): the turbulent term is (G - G_leak) 0 f,
-     * so a flow-only call skips f (the same value; most calls meet a valve shut) */
-    if (!ddp && lam == 0.0) return gl * dp;
+    if (!ddp) {
+        /* the flow alone (the rhs): shut (lambda = 0 outside its band) the
+         * turbulent term is (G - G_leak) 0 f, so f is skipped (most calls meet a
+         * valve shut); open, the same law with one root fewer */
+        if (lam == 0.0) return gl * dp;
+        return gl * dp + (g - gl) * lam * (dp * sqrt(law[1] / sqrt(dp * dp + law[2] * law[2])));
+    }
     k = sqrt(law[1]);
     f = eha_orifice_flow(k, dp, law[2]);
-    if (ddp) { *ddp = gl + (g - gl) * lam * eha_orifice_flow_d(k, dp, law[2]); *dlam = (g - gl) * f; }
+    *ddp = gl + (g - gl) * lam * eha_orifice_flow_d(k, dp, law[2]);
+    *dlam = (g - gl) * f;
     return gl * dp + (g - gl) * lam * f;
 }
 
