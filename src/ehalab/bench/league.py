@@ -78,7 +78,7 @@ DIST_FORCE = 500.0
 DIST_AT = 0.6
 #: Monte Carlo draws per (case, controller) of the headline table (sized to the 10-minute
 #: budget of the default set: docs/bench.md, "Run time")
-MC_RUNS = 100
+MC_RUNS = 64
 #: the quick set's one sensing variant
 QUICK_SENSING = "noise-x3"
 
