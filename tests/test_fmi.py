@@ -531,8 +531,12 @@ def test_cli_export_and_run(out):
 def test_fmpy_compile_rebuilds_from_sources(plants, out, v):
     p = out / f"rebuilt{v}.fmu"
     shutil.copy(plants[v], p)
-    r = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(p)], capture_output=True,
-                       text=True)
+    # the Debug configuration (-g, no optimisation): this test checks that the shipped
+    # sources rebuild into a binary that behaves like ours (to 1e-9 of each signal's range),
+    # not its speed; fmpy's default, Release (-O3), costs 14.5 s of CPU per compile here
+    # against 3.7 s
+    r = subprocess.run([sys.executable, "-m", "fmpy", "compile", "--configuration", "Debug",
+                        str(p)], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     a = _openloop_manual(plants[v])
     b = _openloop_manual(p)
