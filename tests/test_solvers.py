@@ -1,5 +1,9 @@
 """The core's integrators against scipy's Radau at rtol 1e-10 on the same
-right-hand side (issue 2, point 4), and failure reporting."""
+right-hand side (issue 2, point 4), and failure reporting. The closed PID loop's
+reference is scipy's LSODA at rtol 1e-11 (ODEPACK, independent of the core as Radau
+is): it agrees with Radau at rtol 1e-10 there to 1.6e-8 of each signal's range (x, p1,
+p2; measured 2026-12-22), four decades below the 1e-4 asserted, and costs 1.0 s of CPU
+where Radau costs 10.7 s."""
 
 import numpy as np
 import pytest
@@ -18,7 +22,7 @@ def references():
     return {
         "openloop": (openloop, simulate_scipy(openloop, None, "Radau", 1e-10, u_sequence=(
             ehalab.simulate(openloop)["u"]))),
-        "pid": (closed, simulate_scipy(closed, PID.from_scenario(closed), "Radau", 1e-10)),
+        "pid": (closed, simulate_scipy(closed, PID.from_scenario(closed), "LSODA", 1e-11)),
     }
 
 
