@@ -21,8 +21,19 @@ RMSE_TOLERANCE = 0.2
 
 
 @cache
+def _dopri5(scenario: str, controller: str):
+    return A.run(scenario, controller, "dopri5")
+
+
+@cache
 def _reference(scenario: str, controller: str) -> A.Reference:
-    return A.reference(scenario, controller)
+    # the dopri5 run at its default rtol 1e-6, which this module compares anyway, is the
+    # convergence check where it agrees with the rtol 1e-10 reference to 0.01 um and 1e-4
+    # bar at every sample; elsewhere the rtol 1e-11 run decides, as before. On every case
+    # the reference, its compared span and its chaotic flag are those of the rtol 1e-11
+    # check (verified on all 40 cases, 2026-12-22: 17 take the shortcut, the other 23
+    # make the rtol 1e-11 run; the reference arrays are the same run either way)
+    return A.reference(scenario, controller, looser=_dopri5(scenario, controller))
 
 
 def test_every_solver_offered_has_a_tolerance():
@@ -35,7 +46,8 @@ def test_solver_accuracy_against_converged_reference(scenario, controller, solve
     ref = _reference(scenario, controller)
     # only the sliding-mode ASMC is chaotic (it chatters about the target)
     assert not ref.chaotic or controller == "asmc"
-    a = A.compare(scenario, controller, solver, ref)
+    run = _dopri5(scenario, controller) if solver == "dopri5" else None  # made once
+    a = A.compare(scenario, controller, solver, ref, run)
     dx, dp = TOLERANCE[solver]
     assert a.dx_um <= dx and a.dp_bar <= dp, (
         f"{solver} on {scenario}/{controller}: max |dx| = {a.dx_um:.3g} um (<= {dx}), "

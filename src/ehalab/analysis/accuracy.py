@@ -6,7 +6,10 @@ The reference is ``dopri5`` at ``rtol = 1e-10`` (stability-limited, so its
 steps are far below what that tolerance asks). Its convergence is checked
 against ``dopri5`` at ``rtol = 1e-11``: the comparison covers the samples up to
 the first one where the two references differ by more than
-:data:`CONVERGED_X` in position or :data:`CONVERGED_P` in a pressure.
+:data:`CONVERGED_X` in position or :data:`CONVERGED_P` in a pressure. A caller that
+already has a dopri5 run at a looser tolerance may pass it (:func:`reference`'s
+``looser``): where it agrees with the reference at every sample, that is the check and
+the rtol 1e-11 run is not made (tests/test_accuracy.py, on 17 of its 40 cases).
 
 Some runs are chaotic: the sliding-mode ASMC switches its discontinuous
 hitting term on the sign of s at every sample, and on the step cases and
@@ -31,7 +34,7 @@ from ..model.scenario import list_scenarios, load_scenario
 from ..sim.simulate import simulate
 
 __all__ = ["CONVERGED_P", "CONVERGED_X", "APPROACH_S", "Accuracy", "bundled_cases", "reference", "compare",
-           "markdown"]
+           "markdown", "run"]
 
 CONVERGED_X = 1e-8  # m: the two references agree to 0.01 um ...
 CONVERGED_P = 10.0  # Pa: ... and 1e-4 bar up to the horizon
@@ -96,12 +99,59 @@ def _run(scenario: str, controller: str, solver: str, rtol: float | None = None)
         return simulate(load_scenario(scenario, over), controller)
 
 
-def reference(scenario: str, controller: str) -> Reference:
-    """The converged reference run (dopri5, rtol 1e-10) and its horizon."""
+def run(scenario: str, controller: str, solver: str):
+    """One run of ``solver`` at its default settings (what :func:`compare` compares).
+
+    Parameters
+    ----------
+    scenario : str
+        Bundled scenario name.
+    controller : str
+        Controller name.
+    solver : str
+        One of :data:`ehalab.model.scenario.SOLVERS`.
+
+    Returns
+    -------
+    SimResult
+        The run.
+    """
+    return _run(scenario, controller, solver)
+
+
+def _parted(a, b) -> np.ndarray:
+    """Per sample: do runs ``a`` and ``b`` differ by more than the convergence limits?"""
+    return ((np.abs(a["x"] - b["x"]) > CONVERGED_X) | (np.abs(a["p1"] - b["p1"]) > CONVERGED_P)
+            | (np.abs(a["p2"] - b["p2"]) > CONVERGED_P))
+
+
+def reference(scenario: str, controller: str, looser=None) -> Reference:
+    """The converged reference run (dopri5, rtol 1e-10) and its horizon.
+
+    Parameters
+    ----------
+    scenario : str
+        Bundled scenario name.
+    controller : str
+        Controller name.
+    looser : SimResult, optional
+        A dopri5 run of the same case at a looser tolerance (tests/test_accuracy.py
+        passes its run at the default rtol 1e-6). Where it agrees with the rtol 1e-10
+        run to :data:`CONVERGED_X` / :data:`CONVERGED_P` at every sample, four decades
+        of tolerance change nothing at that level, which shows the reference converged
+        over the whole run as the rtol 1e-11 run does, and that run is not made.
+        Anywhere else the rtol 1e-11 run decides, as without ``looser``.
+
+    Returns
+    -------
+    Reference
+        The reference and its compared span.
+    """
     a = _run(scenario, controller, "dopri5", 1e-10)
+    if looser is not None and not _parted(a, looser).any():
+        return Reference(a["x"], a["p1"], a["p2"], a["t"], len(a["t"]), False, _rmse(a))
     b = _run(scenario, controller, "dopri5", 1e-11)
-    off = ((np.abs(a["x"] - b["x"]) > CONVERGED_X) | (np.abs(a["p1"] - b["p1"]) > CONVERGED_P)
-           | (np.abs(a["p2"] - b["p2"]) > CONVERGED_P))
+    off = _parted(a, b)
     chaotic = bool(off.any())
     horizon = int(np.searchsorted(a["t"], APPROACH_S, side="right")) if chaotic else len(off)
     if chaotic and off[:horizon].any():
@@ -114,9 +164,28 @@ def _rmse(r) -> float:
     return float(np.sqrt(np.mean((r["x"] - r["x_ref"]) ** 2)))
 
 
-def compare(scenario: str, controller: str, solver: str, ref: Reference) -> Accuracy:
-    """Run ``solver`` at its default settings and compare it with ``ref``."""
-    r = _run(scenario, controller, solver)
+def compare(scenario: str, controller: str, solver: str, ref: Reference, result=None) -> Accuracy:
+    """Run ``solver`` at its default settings and compare it with ``ref``.
+
+    Parameters
+    ----------
+    scenario : str
+        Bundled scenario name.
+    controller : str
+        Controller name.
+    solver : str
+        One of :data:`ehalab.model.scenario.SOLVERS`.
+    ref : Reference
+        The case's reference (:func:`reference`).
+    result : SimResult, optional
+        The run of :func:`run` for this case and solver, where it was already made.
+
+    Returns
+    -------
+    Accuracy
+        The errors over the compared span.
+    """
+    r = _run(scenario, controller, solver) if result is None else result
     n = max(ref.horizon, 1)
     dx = float(np.max(np.abs(r["x"][:n] - ref.x[:n])))
     dp = float(max(np.max(np.abs(r["p1"][:n] - ref.p1[:n])), np.max(np.abs(r["p2"][:n] - ref.p2[:n]))))
