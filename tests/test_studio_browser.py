@@ -251,9 +251,11 @@ def test_a_typed_value_gets_a_slider_around_it(page):
 
 def test_latency_from_slider_to_redrawn_plot(page, server):
     """Measured, not asserted (speed lives in benchmarks/README.md): written to
-    studio-latency.json in the artifact directory."""
+    studio-latency.json in the artifact directory. Six moves here (three each way: each
+    one redrawn once, with a positive latency); benchmarks/bench_studio.py measures the
+    latency over its own number of moves (50) through EHALAB_STUDIO_MOVES."""
     page.execute_script("window.studio.latencies = []; window.studio.timings = []")
-    n = int(os.environ.get("EHALAB_STUDIO_MOVES", "20"))
+    n = int(os.environ.get("EHALAB_STUDIO_MOVES", "6"))
     for i in range(n):
         _move(page, LAMBDA, Keys.ARROW_RIGHT if i % 2 == 0 else Keys.ARROW_LEFT)
     lat = page.execute_script("return window.studio.latencies")
