@@ -438,13 +438,13 @@ def test_bench_stops_on_first_signal_and_resumes(tmp_path, sig):
     assert kept >= 1
     if sig == "SIGTERM":  # the resume is the same as after SIGINT: checked once
         return
-    r = subprocess.run(argv + [str(out), "--resume"], capture_output=True, text=True,
-                       env=subprocess_env(), timeout=300)
-    assert r.returncode == 0, r.stderr
+    # the resume and the clean league in this process (what they compute is the point,
+    # not a process of their own: two interpreter start-ups less)
+    from ehalab.cli import main
+
+    assert main(argv[3:] + [str(out), "--resume"]) == 0
     clean = tmp_path / "clean"
-    r = subprocess.run(argv + [str(clean)], capture_output=True, text=True,
-                       env=subprocess_env(), timeout=300)
-    assert r.returncode == 0, r.stderr
+    assert main(argv[3:] + [str(clean)]) == 0
     got = json.loads((out / "league.json").read_text())
     want = json.loads((clean / "league.json").read_text())
     assert got["cases"] == want["cases"]
