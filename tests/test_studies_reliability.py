@@ -124,10 +124,18 @@ def _mc_cmd(out, *extra):
 def clean_mc(tmp_path_factory):
     """The uninterrupted study every interrupted one must equal, bit for bit."""
     out = tmp_path_factory.mktemp("clean") / "c.parquet"
-    r = subprocess.run(_mc_cmd(out, "--series", "t,x,u"), env=subprocess_env(),
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    assert _in_process(_mc_cmd(out, "--series", "t,x,u")) == 0
     return studies.read_results(out), studies.read_results(out, series=True)
+
+
+def _in_process(cmd: list[str]) -> int:
+    """Run a ``python -m ehalab ...`` command line in this process: for the clean study and
+    the resumes, what they compute is the point, not a process of their own (an interpreter
+    start-up less each); the studies that are interrupted stay subprocesses."""
+    from ehalab.cli import main
+
+    assert cmd[:3] == [sys.executable, "-m", "ehalab"]
+    return main(cmd[3:])
 
 
 def _same_as_clean(out, clean):
@@ -190,9 +198,7 @@ def test_signal_mid_study_then_resume_equals_clean(tmp_path, clean_mc, sig, exec
     stored = sum(int(f.name.split("-")[3]) for f in out.glob("part-*.parquet"))
     assert f"{stored} of 160 runs stored" in err
     # resumed on another executor: where runs execute is not part of the study
-    r = subprocess.run(_mc_cmd(out, "--series", "t,x,u", "--resume"), env=env,
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    assert _in_process(_mc_cmd(out, "--series", "t,x,u", "--resume")) == 0
     _same_as_clean(out, clean_mc)
 
 
@@ -229,8 +235,7 @@ def test_kill_9_then_resume_equals_clean(tmp_path, clean_mc):
     for pid in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, "orphaned workers kept running"
-    r = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr  # no stale lock after kill -9
+    assert _in_process(cmd + ["--resume"]) == 0  # no stale lock after kill -9
     _same_as_clean(out, clean_mc)
 
 
