@@ -217,7 +217,7 @@ def _mc_cmd(out):
             "-o", str(out), "--workers", "2", "--batch-size", "4", "--no-progress"]
 
 
-def test_resume_after_kill_9(tmp_path):
+def test_resume_after_kill_9(tmp_path, capsys):
     out = tmp_path / "k.parquet"
     env = subprocess_env()
     p = subprocess.Popen(_mc_cmd(out), env=env, start_new_session=True,
@@ -229,9 +229,11 @@ def test_resume_after_kill_9(tmp_path):
     p.wait()
     parts_before = len(list(out.glob("part-*.parquet")))
     assert 3 <= parts_before < 60, parts_before
-    r = subprocess.run(_mc_cmd(out) + ["--resume"], env=env, capture_output=True, text=True,
-                       timeout=120)
-    assert r.returncode == 0, r.stderr
+    # the resumes in this process (what they do is the point; the killed study is a process)
+    from ehalab.cli import main
+
+    assert _mc_cmd(out)[:3] == [sys.executable, "-m", "ehalab"]
+    assert main(_mc_cmd(out)[3:] + ["--resume"]) == 0
     df = studies.read_results(out)
     assert sorted(df["run"]) == list(range(240))          # every run exactly once
     assert not list(out.glob(".*partial*"))  # no temporary left (ehalab._atomic names)
@@ -245,8 +247,8 @@ def test_resume_after_kill_9(tmp_path):
     # a resume with another specification is refused
     bad = _mc_cmd(out) + ["--resume"]
     bad[bad.index("5")] = "6"
-    r = subprocess.run(bad, env=env, capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "different study" in r.stderr
+    capsys.readouterr()
+    assert main(bad[3:]) == 2 and "different study" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------------------
