@@ -16,17 +16,24 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-_FROM_SRC = importlib.util.find_spec("ehalab") is None
-if _FROM_SRC:
+_SPEC = importlib.util.find_spec("ehalab")
+# from src/: not installed, or found through PYTHONPATH=src (a relative entry, which a
+# subprocess or a notebook kernel started in another folder would not resolve)
+_FROM_SRC = _SPEC is None or SRC in Path(_SPEC.origin).resolve().parents
+if _SPEC is None:
     sys.path.insert(0, str(SRC))
+if _FROM_SRC:  # every subprocess and notebook kernel imports these same sources
+    os.environ["PYTHONPATH"] = os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])
+# the README's development command gives the core and the FMU binaries relative to the
+# checkout: a subprocess started in a test's folder finds them only as absolute paths
+for _var in ("EHALAB_CORE_LIB", "EHALAB_FMU_BIN_DIR"):
+    if os.environ.get(_var):
+        os.environ[_var] = str(Path(os.environ[_var]).resolve())
 
 
 def subprocess_env() -> dict:
     """Environment for running ``python -m ehalab`` in a subprocess."""
-    env = dict(os.environ)
-    if _FROM_SRC:
-        env["PYTHONPATH"] = os.pathsep.join([str(SRC), env.get("PYTHONPATH", "")])
-    return env
+    return dict(os.environ)
 
 
 # The modules that cost the most CPU, most expensive first (each measured alone with
