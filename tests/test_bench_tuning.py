@@ -167,12 +167,12 @@ def test_tune_gains_keeps_the_entries_already_in_the_file(tiny, tmp_path):
 def test_cli_tune_gains_writes_tuned_json(tmp_path, monkeypatch, capsys):
     from ehalab.cli import main
 
-    monkeypatch.setitem(entries.TUNING, "trials", 1)
+    monkeypatch.setitem(entries.TUNING, "trials", 2)       # one trial for each search
     monkeypatch.setitem(entries.TUNING, "training", ["sine-1Hz-8mm-140kg-servo150"])
     assert main(["bench", "--tune-gains", "--controllers", "vffpi", "--out", str(tmp_path),
                  "--no-progress", "--executor", "serial"]) == 0
     assert str(tmp_path / "tuned.json") in capsys.readouterr().out
-    assert json.loads((tmp_path / "tuned.json").read_text())["entries"]["vffpi"]["trials"] == 1
+    assert json.loads((tmp_path / "tuned.json").read_text())["entries"]["vffpi"]["trials"] == 2
 
 
 def test_interrupted_tuning_keeps_the_finished_entries(tmp_path, monkeypatch, capsys):
@@ -210,11 +210,16 @@ def test_the_package_file_covers_every_entry_with_one_budget():
     for name, rec in entries.TUNED.items():
         assert rec["trials"] == entries.TUNING["trials"], name
         assert rec["seed"] == entries.TUNING["seed"] and rec["sampler"] == entries.TUNING["sampler"]
+        e = tuning._entry(name)
+        assert rec["start_point"] == {k[len(f"controller.{e.builtin}."):]: v
+                                      for k, v in tuning.start_point(e).items()}
+        assert [{k: r[k] for k in ("sampler", "trials", "start")} for r in rec["runs"]] == \
+            entries.TUNING["searches"], name
+        assert rec["objective"] == min(r["objective"] for r in rec["runs"]), name
         assert [c["name"] for c in rec["training_cases"]] == entries.TUNING["training"], name
         assert rec["search"] == entries.TUNING["params"][name], name
         assert tuning.provenance(name) == {"tuning_trials": rec["trials"],
                                            "training_cases": entries.TUNING["training"]}
-        e = tuning._entry(name)
         for k, v in rec["gains"].items():
             assert e.gains[f"controller.{e.builtin}.{k}"] == v
         for k, v in rec["step_gains"].items():
@@ -257,3 +262,77 @@ def test_docs_tables_are_the_data():
     doc = (Path(__file__).resolve().parents[1] / "docs" / "controllers.md").read_text()
     assert tuning.training_markdown() in doc
     assert tuning.tuned_markdown() in doc
+
+
+def _pid_case():
+    e = tuning._entry("pid")
+    return tuning.training_scenario(tuning._training("step-load-step-90kg"), e)
+
+
+PID_SPACE = ["controller.pid.kp=50:5000:log", "controller.pid.ki=1:1e5:log"]
+
+
+def test_tune_evaluates_the_start_point_first():
+    start = {"controller.pid.kp": 700.0, "controller.pid.ki": 3000.0}
+    r = studies.tune(_pid_case(), "pid", PID_SPACE, objective="rmse", trials=2, start=[start],
+                     executor="serial", progress=False, sampler="tpe-explore")
+    t0 = r.study.trials[0]
+    assert t0.params == start
+    first = r.df[r.df["trial"] == 0].iloc[0]
+    assert (first["controller.pid.kp"], first["controller.pid.ki"]) == (700.0, 3000.0)
+    assert r.spec["start"] == [start] and r.spec["sampler"] == "tpe-explore"
+    assert r.study.trials[1].params != start        # then the sampler's own
+
+
+@pytest.mark.parametrize("start, msg", [
+    ({"controller.pid.kp": 10.0, "controller.pid.ki": 3000.0},
+     "controller.pid.kp = 10.0 is outside its range 50..5000"),
+    ({"controller.pid.kp": 700.0}, "give a value for every tuned key"),
+    ({"controller.pid.kp": 700.0, "controller.pid.ki": math.nan}, "controller.pid.ki = nan"),
+])
+def test_tune_rejects_a_bad_start_point(start, msg):
+    from ehalab.model.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match=msg.replace(".", r"\.")):
+        studies.tune(_pid_case(), "pid", PID_SPACE, trials=1, start=[start],
+                     executor="serial", progress=False)
+
+
+def test_tune_rejects_an_unknown_sampler():
+    from ehalab.model.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match="sampler 'cma': must be one of tpe, tpe-explore"):
+        studies.tune(_pid_case(), "pid", PID_SPACE, trials=1, sampler="cma",
+                     executor="serial", progress=False)
+
+
+def test_the_searches_share_the_trials_and_the_best_is_kept(monkeypatch):
+    calls = []
+
+    def best(v):
+        return {"controller.pid.kp": v, "controller.pid.ki": 1.0, "controller.pid.kd": 0.0,
+                "controller.pid.prefilter_tau": 0.1}
+
+    class R:
+        def __init__(self, v):
+            self.best_value, self.best_params = v, best(v)
+
+    def fake(*a, trials, seed, start, sampler, **kw):
+        calls.append((trials, seed, sampler, start))
+        return R({"tpe": 9.0, "tpe-explore": 7.0}[sampler])
+
+    monkeypatch.setattr(studies, "tune", fake)
+    untuned = tuning.start_point(tuning._entry("pid"))
+    rec = tuning.tune_entry("pid", progress=False)       # the package's procedure
+    assert calls == [(150, 0, "tpe", []), (150, 0, "tpe-explore", [untuned])]
+    assert rec["trials"] == entries.TUNING["trials"] == 300
+    assert rec["objective"] == 7.0 and rec["gains"]["kp"] == 7.0   # the best of both
+    assert [(r["sampler"], r["start"], r["objective"]) for r in rec["runs"]] == [
+        ("tpe", "none", 9.0), ("tpe-explore", "untuned", 7.0)]
+    assert rec["start_point"] == {"kp": 50.0, "ki": pytest.approx(9.948376736367678),
+                                  "kd": pytest.approx(6.283185307179585), "prefilter_tau": 0.0}
+    calls.clear()
+    tuning.tune_entry("pid", trials=5, progress=False)   # a short test budget, split
+    assert [c[0] for c in calls] == [3, 2]
+    with pytest.raises(ValueError, match="1 trials for 2 searches"):
+        tuning.tune_entry("pid", trials=1, progress=False)

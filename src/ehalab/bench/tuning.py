@@ -31,7 +31,7 @@ from typing import Any
 from . import score
 from .entries import CONTROLLERS, TRAINING, TUNED, TUNED_FILE, TUNING, Entry
 
-__all__ = ["TRAINING", "TUNING", "training_scenario", "training_window", "is_step",
+__all__ = ["TRAINING", "TUNING", "start_point", "training_scenario", "training_window", "is_step",
            "criteria", "training_objective", "sensing", "tune_entry", "tune_gains",
            "write_tuned", "provenance", "training_markdown", "tuned_markdown"]
 
@@ -200,53 +200,121 @@ def training_objective(steps: Sequence[bool]) -> Callable[[list], float]:
     return bench_score_objective
 
 
+def start_point(entry: Entry, sc=None) -> dict[str, float]:
+    """An entry's untuned gains as a start point of its search: each searched key's
+    value before tuning (the built-in's scenario default under the entry's fixed
+    settings; ``prefilter_tau`` 0), clipped into its search range.
+
+    Parameters
+    ----------
+    entry : Entry
+        A bench entry.
+    sc : Scenario, optional
+        A training scenario of the entry (default the first training case's).
+
+    Returns
+    -------
+    dict
+        ``{controller.<builtin>.<key>: SI value}`` for every searched key.
+    """
+    from ..studies import parse_param
+
+    sc = sc or training_scenario(TRAINING[0], entry)
+    pre = f"controller.{entry.builtin}."
+    out = {}
+    for spec in TUNING["params"][entry.name]:
+        key = spec.split("=")[0]
+        p = parse_param(pre + spec, None)
+        v = 0.0 if key in TUNING["step_keys"] else float(sc[pre + key])
+        out[pre + key] = min(max(v, p.lo), p.hi)
+    return out
+
+
+def _plan(proc: dict, n: int | None) -> list[dict]:
+    """The searches of a procedure, their trials scaled to a total ``n`` (tests) or as
+    given."""
+    searches = [dict(x) for x in proc["searches"]]
+    if not searches:
+        raise ValueError("tuning procedure: give at least one search")
+    total = sum(int(x["trials"]) for x in searches)
+    if n is not None and n != total:
+        k = len(searches)
+        if n < k:
+            raise ValueError(f"tuning: {n} trials for {k} searches: give at least {k}")
+        for i, x in enumerate(searches):
+            x["trials"] = n // k + (1 if i < n % k else 0)
+    return searches
+
+
 def tune_entry(name: str, trials: int | None = None, training: Sequence[str] | None = None,
-               workers: int | None = None, executor: Any = None, progress: bool = True
-               ) -> dict:
+               workers: int | None = None, executor: Any = None, progress: bool = True,
+               procedure: dict | None = None) -> dict:
     """Tune one entry by the procedure of :data:`TUNING`.
+
+    The procedure is a set of independent searches (``TUNING["searches"]``: each a
+    sampler of :data:`ehalab.studies.SAMPLERS`, a trial count and a start, ``"untuned"``
+    to evaluate the entry's :func:`start_point` first), every one with the seed
+    ``TUNING["seed"]``; the best point of all is kept.
 
     Parameters
     ----------
     name : str
         Entry of :data:`CONTROLLERS`.
     trials : int, optional
-        Default ``TUNING["trials"]`` (tests give fewer).
+        The total over the searches, split evenly (tests give few); default their own.
     training : sequence of str, optional
         Names of :data:`TRAINING` cases (default all).
     workers, executor, progress
         As :func:`ehalab.studies.tune`.
+    procedure : dict, optional
+        Replaces items of :data:`TUNING` (``searches``, ``seed``): for studies of the
+        procedure itself, never for the league.
 
     Returns
     -------
     dict
         ``gains`` and ``step_gains`` (``{key: SI value}``), ``objective``,
-        ``trials``, ``seed``, ``sampler``, ``training_cases`` (names, bases and
-        overrides), ``sensing``, ``date``, ``ehalab_version``, ``elapsed_s``.
+        ``trials`` (the total), ``seed``, ``sampler``, ``runs`` (each search's
+        sampler, start, trials and best objective), ``start_point``,
+        ``training_cases`` (names, bases and overrides), ``sensing``, ``date``,
+        ``ehalab_version``, ``elapsed_s``.
     """
     from .. import __version__, studies
 
     e = _entry(name)
     if name not in TUNING["params"]:
         raise ValueError(f"bench controller {name!r}: no search space in TUNING['params']")
+    proc = {**TUNING, **(procedure or {})}
     cases = [_training(n) for n in (training or TUNING["training"])]
     scen = [training_scenario(c, e) for c in cases]
     steps = [s["reference.kind"] == "steps" for s in scen]
     pre = f"controller.{e.builtin}."
     params = [pre + p for p in TUNING["params"][name]]
     step_keys = {pre + k for k in TUNING["step_keys"]} & {p.split("=")[0] for p in params}
-    n = int(trials or TUNING["trials"])
+    plan = _plan(proc, int(trials or proc["trials"]))
+    untuned = start_point(e, scen[0])
     t0 = time.perf_counter()
-    r = studies.tune(scen, e.builtin, params, objective=training_objective(steps), trials=n,
-                     seed=TUNING["seed"], t_start=[training_window(s) for s in scen],
-                     applies={k: [i for i, st in enumerate(steps) if st] for k in step_keys},
-                     workers=workers, executor=executor, progress=progress)
-    best = {k[len(pre):]: float(v) for k, v in r.best_params.items()}
+    runs, best = [], None
+    for x in plan:
+        r = studies.tune(scen, e.builtin, params, objective=training_objective(steps),
+                         trials=int(x["trials"]), seed=int(proc["seed"]), sampler=x["sampler"],
+                         start=[untuned] if x["start"] == "untuned" else [],
+                         t_start=[training_window(s) for s in scen],
+                         applies={k: [j for j, st in enumerate(steps) if st] for k in step_keys},
+                         workers=workers, executor=executor, progress=progress)
+        v = float(r.best_value) if r.best_params else float("inf")
+        runs.append({**x, "objective": v})
+        if best is None or v < best[0]:
+            best = (v, r.best_params)
+    got = {k[len(pre):]: float(v) for k, v in best[1].items()}
     steps_only = {k[len(pre):] for k in step_keys}
     return {
-        "gains": {k: v for k, v in best.items() if k not in steps_only},
-        "step_gains": {k: v for k, v in best.items() if k in steps_only},
-        "objective": float(r.best_value), "objective_function": TUNING["objective"],
-        "trials": n, "seed": TUNING["seed"], "sampler": TUNING["sampler"],
+        "gains": {k: v for k, v in got.items() if k not in steps_only},
+        "step_gains": {k: v for k, v in got.items() if k in steps_only},
+        "objective": best[0], "objective_function": proc["objective"],
+        "trials": sum(int(x["trials"]) for x in plan), "seed": int(proc["seed"]),
+        "sampler": proc["sampler"], "runs": runs,
+        "start_point": {k[len(pre):]: v for k, v in untuned.items()},
         "search": list(TUNING["params"][name]),
         "training_cases": [{"name": c["name"], "base": c["base"],
                             "overrides": c["overrides"]} for c in cases],
@@ -374,17 +442,19 @@ def tuned_markdown() -> str:
     -------
     str
         One row per entry of :data:`CONTROLLERS`: its class, the tuned gains and step
-        prefilter (3 digits, SI), the objective reached and the trial count.
+        prefilter (3 digits, SI), the objective reached, each search's best objective
+        and the trial count.
     """
     rows = ["| entry | class | tuned gains (SI, 3 digits) | step prefilter τ [s] | "
-            "objective | trials |", "|---|---|---|---|---|---|"]
+            "objective | best of each search | trials |", "|---|---|---|---|---|---|---|"]
     for e in CONTROLLERS:
         t = TUNED.get(e.name)
         if t is None:
-            rows.append(f"| `{e.name}` | {e.cls} | not tuned | - | - | 0 |")
+            rows.append(f"| `{e.name}` | {e.cls} | not tuned | - | - | - | 0 |")
             continue
         g = ", ".join(f"{k} {_fmt(v)}" for k, v in t["gains"].items())
         tau = _fmt(t["step_gains"].get("prefilter_tau", 0.0))
+        each = " / ".join(f"{r['sampler']} {r['objective']:.3f}" for r in t.get("runs", []))
         rows.append(f"| `{e.name}` | {e.cls} | {g} | {tau} | {t['objective']:.3f} | "
-                    f"{t['trials']} |")
+                    f"{each or '-'} | {t['trials']} |")
     return "\n".join(rows) + "\n"
