@@ -36,25 +36,28 @@ def subprocess_env() -> dict:
     return dict(os.environ)
 
 
-# The modules that cost the most CPU, most expensive first (each measured alone with
-# `/usr/bin/time pytest -p no:xdist tests/test_x.py`; docs/architecture.md, "The test
-# suite's time"). `pytest -n auto --dist loadscope` hands whole modules to the workers in
-# collection order: these go first and the cheap ones fill in behind them, so no worker is
-# left alone with a long module at the end (longest-processing-time-first scheduling).
-# A module missing from the list runs after them in its usual order.
+# The modules that cost the most CPU, most expensive first (CPU of each module's tests,
+# their subprocesses included, in one full `-n auto` run on the 2-core machine, 2026-12-22,
+# load average 1-4; docs/architecture.md, "The test suite's time"). `pytest -n auto --dist
+# loadscope` hands whole modules to the workers in collection order: these go first and
+# the cheap ones fill in behind them, so no worker is left alone with a long module at the
+# end (longest-processing-time-first scheduling). A module missing from the list runs after
+# them in its usual order.
 HEAVY_FIRST = [
-    "test_accuracy.py",             # 156 s CPU (loaded machine, before this round's cuts)
-    "test_bench.py",
-    "test_studies_reliability.py",  # 105 s, about 50 s with the 0.5 s fault studies
-    "test_reproduction.py",         # 52 s
-    "test_fmi.py",                  # 45 s (fmpy compile 2 x 13 s)
-    "test_studio_browser.py",       # 31 s, and Chromium's
-    "test_fit.py",                  # 31 s
-    "test_notebooks.py",            # 29 s
-    "test_solvers.py",              # 25 s (the Radau references)
-    "test_studies.py",              # 33 s, about 18 s with the 0.5 s kill -9 study
-    "test_circuits.py", "test_studies_fuzz.py", "test_reliability_round3.py",
-    "test_everyday.py", "test_margins.py", "test_circuit_drawing.py", "test_docs_index.py",
+    "test_accuracy.py",             # 126 s (40 cases x 3 solvers and their references)
+    "test_reproduction.py",         # 35 s (one `ehalab reproduce`, ranges included)
+    "test_studies_reliability.py",  # 34 s
+    "test_bench.py",                # 24 s (one bench --quick league)
+    "test_notebooks.py",            # 23 s
+    "test_studio_browser.py",       # 22 s, Chromium's included
+    "test_studies.py",              # 21 s
+    "test_fit.py",                  # 19 s
+    "test_fmi.py",                  # 18 s (fmpy compiles 2 x 4.5 s at Debug)
+    "test_studio_api.py",           # 18 s
+    "test_faults.py",               # 17 s
+    "test_reliability_round3.py",   # 16 s
+    "test_circuits.py", "test_solvers.py", "test_studio_abuse.py", "test_everyday.py",
+    "test_margins.py", "test_circuit_drawing.py", "test_docs_index.py", "test_studies_fuzz.py",
 ]
 
 
