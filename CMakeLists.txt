@@ -17,6 +17,13 @@ option(EHA_TESTS "Build the C tests" OFF)
 # -ffp-contract=off: no FMA fusion, so the controllers give bitwise the same
 # doubles here, in the FMUs and in examples/embedded
 add_compile_options(-Wall -Wextra -pedantic -ffp-contract=off)
+# every function on a 64-byte boundary: the solver's and the components' hot
+# loops then time the same wherever the linker places them (measured: the
+# paper's PID runs moved by +-4 % with edits to unrelated component files;
+# benchmarks/README.md, issue 19). Layout only: the same doubles.
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-falign-functions=64)
+endif()
 if(EHA_WERROR)
   add_compile_options(-Werror)
 endif()
