@@ -96,7 +96,7 @@ def test_rows_are_simulate_under_each_sensing(quick):
     import pandas as pd
 
     df = pd.read_csv(quick / "runs.csv")
-    e = bench._entry("vffpi")
+    e = bench.entry("vffpi")
     for sensing in sn.SENSINGS:
         row = df[(df.case == "case3-sine") & (df.controller == "vffpi") &
                  (df.variant == "nominal") & (df.sensing == sensing)].iloc[0]
@@ -112,7 +112,7 @@ def test_rows_are_simulate_under_each_sensing(quick):
 
 
 def test_headline_sensing_and_its_variants():
-    pid, asmc, arc = (bench._entry(n) for n in ("pid", "asmc-paper", "arc"))
+    pid, asmc, arc = (bench.entry(n) for n in ("pid", "asmc-paper", "arc"))
     ov = sn.sensing_overrides(pid, sn.HEADLINE, "case3-sine")
     assert ov["sensor.position_noise"] == 5e-6 and ov["sensor.position_quantum"] == 1e-6
     assert sn.sensing_overrides(pid, sn.IDEAL, "case3-sine") == {}
@@ -171,7 +171,7 @@ def test_disturbance_reading_is_the_error_after_the_load_step(quick, js):
     df = pd.read_csv(quick / "runs.csv")
     row = df[(df.case == "case1-step-100kg") & (df.controller == "pid") &
              (df.variant == "load step") & (df.sensing == "ideal")].iloc[0]
-    e = bench._entry("pid")
+    e = bench.entry("pid")
     ov, t_d = bench.disturbance("case1-step-100kg", quick=True)
     r = ehalab.simulate("case1-step-100kg", "pid",
                         overrides={**bench._case_overrides("case1-step-100kg", e, True)[0], **ov})

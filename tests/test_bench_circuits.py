@@ -44,7 +44,7 @@ def test_the_applicability_rule(case):
 
 
 def test_the_rule_reads_the_entry_not_its_name():
-    pid = bench._entry("pid")
+    pid = bench.entry("pid")
     omega = dataclasses.replace(pid, name="x", needs=("x", "omega"))
     assert "omega" in bench_circuits.not_applicable(omega, "valve-cylinder-sine")
     assert bench_circuits.not_applicable(omega, "eha-double-rod-sine") is None
@@ -98,7 +98,7 @@ def test_double_rod_input_gain_is_the_linearised_plant():
 def test_command_units_carry_the_gains_to_the_spool():
     case = "valve-cylinder-sine"
     nm = bench_circuits.nominal_model(case)
-    e = bench._entry("afsmc-ff")
+    e = bench.entry("afsmc-ff")
     ov, t0 = bench._case_overrides(case, e, quick=False)
     k = "controller.afsmc."
     # nominal model from the circuit, command limit the full opening
@@ -111,14 +111,14 @@ def test_command_units_carry_the_gains_to_the_spool():
     assert ov[k + "lambda"] == e.gains[k + "lambda"]
     assert ov.get(k + "observer_bandwidth") == e.gains.get(k + "observer_bandwidth")
     assert t0 == 5.0  # the second half of the 10 s run
-    adrc = bench._case_overrides(case, bench._entry("adrc"), quick=False)[0]
+    adrc = bench._case_overrides(case, bench.entry("adrc"), quick=False)[0]
     # b0 from the circuit; the bandwidth omega_c is a frequency, not a command: unscaled
     assert adrc["controller.adrc.b0"] == nm.k_v
-    assert adrc.get("controller.adrc.omega_c") == bench._entry("adrc").gains.get(
+    assert adrc.get("controller.adrc.omega_c") == bench.entry("adrc").gains.get(
         "controller.adrc.omega_c")
     # a pump circuit keeps the pump-speed gains; its nominal model is its own
-    dr = bench._case_overrides("eha-double-rod-step", bench._entry("vffpi"), quick=False)[0]
-    vg = bench._entry("vffpi").gains   # the tuned pump-speed gains, unscaled
+    dr = bench._case_overrides("eha-double-rod-step", bench.entry("vffpi"), quick=False)[0]
+    vg = bench.entry("vffpi").gains   # the tuned pump-speed gains, unscaled
     assert all(dr.get(f"controller.vffpi.{g}") == vg.get(f"controller.vffpi.{g}")
                for g in ("kp", "ki"))
     assert dr["controller.vffpi.k_v"] == pytest.approx(

@@ -40,7 +40,7 @@ def test_no_training_case_is_a_test_case():
 def one_run_per_case():
     """Every training case once with the paper's AFSMC (knows the period) under the
     tuning's sensing, through the studies' batch runner with the tuning's windows."""
-    e = tuning._entry("afsmc-paper")
+    e = tuning.entry("afsmc-paper")
     out = []
     for c in entries.TRAINING:
         sc = tuning.training_scenario(c, e)
@@ -77,7 +77,7 @@ def test_training_scenario_sensing_period_and_step_keys(one_run_per_case):
             assert sc["controller.afsmc.period"] == sc["sim.duration"]
             assert tuning.training_window(sc) is None
     # an entry that does not know the period keeps the scenario's (unused at harmonics 0)
-    const = tuning._entry("afsmc-const")
+    const = tuning.entry("afsmc-const")
     sc = tuning.training_scenario(entries.TRAINING[1], const)
     assert sc["controller.afsmc.harmonics"] == 0
 
@@ -210,7 +210,7 @@ def test_the_package_file_covers_every_entry_with_one_budget():
     for name, rec in entries.TUNED.items():
         assert rec["trials"] == entries.TUNING["trials"], name
         assert rec["seed"] == entries.TUNING["seed"] and rec["sampler"] == entries.TUNING["sampler"]
-        e = tuning._entry(name)
+        e = tuning.entry(name)
         assert rec["start_point"] == {k[len(f"controller.{e.builtin}."):]: v
                                       for k, v in tuning.start_point(e).items()}
         assert [{k: r[k] for k in ("sampler", "trials", "start")} for r in rec["runs"]] == \
@@ -232,7 +232,7 @@ def test_reference_period_class_rule():
         fourier = e.builtin in ("asmc", "afsmc") and harm > 0
         assert e.knows_period == fourier, e.name
         assert e.cls == (entries.CLASS_PERIODIC if fourier else entries.CLASS_FEEDBACK)
-    const = tuning._entry("afsmc-const")
+    const = tuning.entry("afsmc-const")
     assert const.cls == entries.CLASS_FEEDBACK and const.builtin == "afsmc"
     # on every sine test case a periodic entry's basis has the reference period: the
     # knowledge its class is named for
@@ -265,7 +265,7 @@ def test_docs_tables_are_the_data():
 
 
 def _pid_case():
-    e = tuning._entry("pid")
+    e = tuning.entry("pid")
     return tuning.training_scenario(tuning._training("step-load-step-90kg"), e)
 
 
@@ -322,7 +322,7 @@ def test_the_searches_share_the_trials_and_the_best_is_kept(monkeypatch):
         return R({"tpe": 9.0, "tpe-explore": 7.0}[sampler])
 
     monkeypatch.setattr(studies, "tune", fake)
-    untuned = tuning.start_point(tuning._entry("pid"))
+    untuned = tuning.start_point(tuning.entry("pid"))
     rec = tuning.tune_entry("pid", progress=False)       # the package's procedure
     assert calls == [(150, 0, "tpe", []), (150, 0, "tpe-explore", [untuned])]
     assert rec["trials"] == entries.TUNING["trials"] == 300

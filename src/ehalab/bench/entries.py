@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 
 __all__ = ["MM", "KV", "PREFILTER_TAU", "Entry", "TUNED", "TUNED_FILE", "SMC", "PUMP_FORCE",
-           "CONTROLLERS", "Variant", "VARIANTS", "MC_DISTS", "MC_CIRCUIT_DISTS", "PAPER_CASES",
+           "CONTROLLERS", "entry", "Variant", "VARIANTS", "MC_DISTS", "MC_CIRCUIT_DISTS", "PAPER_CASES",
            "CIRCUIT_CASES", "CASES", "T_STEADY", "QUICK_CASES", "TRAINING", "TUNING",
            "CLASS_FEEDBACK", "CLASS_PERIODIC"]
 
@@ -156,6 +156,30 @@ CONTROLLERS: list[Entry] = [
            knows_period=True, **SMC),
 ]
 
+
+def entry(name: str) -> Entry:
+    """The league entry called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        An entry's name (:data:`CONTROLLERS`).
+
+    Returns
+    -------
+    Entry
+        That entry.
+
+    Raises
+    ------
+    ValueError
+        No entry has that name (the message lists the names).
+    """
+    for e in CONTROLLERS:
+        if e.name == name:
+            return e
+    raise ValueError(f"bench controller {name!r}: not one of "
+                     f"{', '.join(e.name for e in CONTROLLERS)}")
 
 @dataclass(frozen=True)
 class Variant:

@@ -63,6 +63,7 @@ from .entries import (
     VARIANTS,
     Entry,
     Variant,
+    entry,
 )
 from .runner import Job, run_jobs, stored_runs
 
@@ -81,14 +82,6 @@ DIST_AT = 0.6
 MC_RUNS = 64
 #: the quick set's one sensing variant
 QUICK_SENSING = "noise-x3"
-
-
-def _entry(name: str) -> Entry:
-    for e in CONTROLLERS:
-        if e.name == name:
-            return e
-    raise ValueError(f"bench controller {name!r}: not one of "
-                     f"{', '.join(e.name for e in CONTROLLERS)}")
 
 
 @cache
@@ -147,7 +140,7 @@ def not_applicable(name: str, case: str) -> str | None:
     """Why bench controller ``name`` does not apply to ``case`` (one line), or None."""
     from .circuits import not_applicable as na
 
-    return na(_entry(name), case)
+    return na(entry(name), case)
 
 
 def disturbance(case: str, quick: bool = False) -> tuple[dict, float] | None:
@@ -200,7 +193,7 @@ def _jobs(cases, controllers, variants, mc_runs, quick):
     jobs, na, skipped = [], {}, {}
     for case in cases:
         for name in controllers:
-            e = _entry(name)
+            e = entry(name)
             why = not_applicable(name, case)
             base, t0 = (None, None) if why else _case_overrides(case, e, quick)
             for sensing in sn.SENSINGS:
@@ -223,7 +216,7 @@ def _check_args(out: Path, cases, names) -> None:
         if c not in CASES:
             raise ValueError(f"bench case {c!r}: not one of {', '.join(CASES)}")
     for n in names:
-        _entry(n)
+        entry(n)
 
 
 def bench(out: str | Path = "bench-out", *, quick: bool = False,
@@ -304,7 +297,7 @@ def bench(out: str | Path = "bench-out", *, quick: bool = False,
     if margins:
         from ..analysis import margins as mg
 
-        mtab = mg.table([_entry(n) for n in names], quick=quick,
+        mtab = mg.table([entry(n) for n in names], quick=quick,
                         sensing=lambda e: sn.sensing_overrides(e, sn.HEADLINE,
                                                                mg.OPERATING_SCENARIO))
     lg = league(runs, cases, names, quick=quick, variants=variants, na=na, skipped=skipped,
@@ -389,7 +382,7 @@ def league(runs, cases: Sequence[str], names: Sequence[str], quick: bool = False
     from .table import table_rows
 
     na, skipped = na or {}, skipped or {}
-    entries = [_entry(n) for n in names]
+    entries = [entry(n) for n in names]
     least = {r["controller"]: r for r in (margins or {}).get("least", [])}
     out: dict = {"tables": [], "cases": {}}
     for case in cases:

@@ -29,19 +29,11 @@ from pathlib import Path
 from typing import Any
 
 from . import score
-from .entries import CONTROLLERS, TRAINING, TUNED, TUNED_FILE, TUNING, Entry
+from .entries import CONTROLLERS, TRAINING, TUNED, TUNED_FILE, TUNING, Entry, entry
 
 __all__ = ["TRAINING", "TUNING", "start_point", "training_scenario", "training_window", "is_step",
            "criteria", "training_objective", "sensing", "tune_entry", "tune_gains",
            "write_tuned", "provenance", "training_markdown", "tuned_markdown"]
-
-def _entry(name: str) -> Entry:
-    for e in CONTROLLERS:
-        if e.name == name:
-            return e
-    raise ValueError(f"bench controller {name!r}: not one of "
-                     f"{', '.join(e.name for e in CONTROLLERS)}")
-
 
 def _training(name: str) -> dict:
     for c in TRAINING:
@@ -281,7 +273,7 @@ def tune_entry(name: str, trials: int | None = None, training: Sequence[str] | N
     """
     from .. import __version__, studies
 
-    e = _entry(name)
+    e = entry(name)
     if name not in TUNING["params"]:
         raise ValueError(f"bench controller {name!r}: no search space in TUNING['params']")
     proc = {**TUNING, **(procedure or {})}
@@ -380,7 +372,7 @@ def tune_gains(names: Sequence[str] | None = None, trials: int | None = None,
     """
     names = list(names or [e.name for e in CONTROLLERS])
     for n in names:
-        _entry(n)
+        entry(n)
     kept: dict[str, dict] = {}
     if out is not None and (Path(out) / TUNED_FILE).is_file():
         kept = json.loads((Path(out) / TUNED_FILE).read_text()).get("entries", {})
@@ -409,7 +401,7 @@ def provenance(name: str) -> dict:
         ``{"tuning_trials": N, "training_cases": [names]}`` from the package's
         ``tuned.json`` (0 and [] for an entry it does not hold).
     """
-    _entry(name)
+    entry(name)
     t = TUNED.get(name, {})
     return {"tuning_trials": int(t.get("trials", 0)),
             "training_cases": [c["name"] for c in t.get("training_cases", [])]}
